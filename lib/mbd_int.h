@@ -282,6 +282,14 @@ struct _generic_SUNLinearSolver *mbd_ls_new(
     struct _generic_SUNLinearSolver *inner, long n, int sparse,
     struct _SUNContext *ctx);
 
+/* ---- IDA's vectors (mbd_nvec.c) ------------------------------------------ */
+
+/* Replaces the operations of the serial N_Vector v (and so of every clone
+ * made from it afterwards) by compiled kernels with the library's
+ * semantics. */
+struct _generic_N_Vector;
+void mbd_nvec_fast(struct _generic_N_Vector *v);
+
 /* ---- vector helpers ------------------------------------------------------ */
 
 static inline void v3_set(double *o, double x, double y, double z)

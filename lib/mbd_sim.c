@@ -270,6 +270,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 		rc = rq_err_set(e, RQ_ENOMEM, "SUNDIALS: N_VNew_Serial failed");
 		goto fail;
 	}
+	mbd_nvec_fast(sim->y);   /* IDA clones its work vectors from y */
+	mbd_nvec_fast(sim->yp);
 	memcpy(N_VGetArrayPointer(sim->y), sim->y0, (size_t)sim->n *
 	    sizeof(double));
 	memcpy(N_VGetArrayPointer(sim->yp), sim->yp0, (size_t)sim->n *
