@@ -128,4 +128,65 @@ int mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e);
 
 void mbd_sim_stats(const mbd_sim *sim, mbd_stats *st);
 
+/* ---- user elements -------------------------------------------------------
+ * A general force element written by the caller, with its own auxiliary
+ * ODE states s (tire relaxation, controller integrators): a callback
+ * reads the states of a list of bodies and s, and returns generalised
+ * forces on those bodies and the derivatives s' = f(t, bodies, s).  The
+ * engine adds s to the DAE as differential components (residual
+ * s' - f), and differentiates the callback by finite differences for
+ * its Jacobian blocks (body coordinates and s).  The callback must be a
+ * pure function of its arguments (it is called at perturbed states). */
+
+/* The state of one body as a user element sees it. */
+typedef struct mbd_ubody {
+	double r[3];   /* centre of mass, ground axes */
+	double A[9];   /* orientation, row-major: columns are the body axes in ground */
+	double v[3];   /* centre-of-mass velocity, ground axes */
+	double w[3];   /* angular velocity, ground axes */
+} mbd_ubody;
+
+/* b[0..nbody) the bodies, s[0..naux) the auxiliary states.  Fills F (6
+ * per body, zeroed by the caller: force at the centre of mass and torque
+ * about it, both in ground axes), sdot[0..naux), and out[0..nout) when
+ * out is not NULL (reported channels).  Returns 0, or 1 when the state
+ * is impossible (a recoverable residual failure). */
+typedef int (*mbd_user_fn)(void *ctx, double t, const mbd_ubody *b,
+    const double *s, double *F, double *sdot, double *out);
+
+/* The most bodies and auxiliary states of one user element. */
+#define MBD_USER_MAXB 16
+#define MBD_USER_MAXAUX 32
+
+/* Adds a user element named name acting on the bodies bodies[0..nbody)
+ * (by name, distinct, no ground) with naux auxiliary states starting at
+ * s0 and nout output channels NAME.outname[k].  ctx must outlive s.  Call
+ * before any channel alias is added.  RQ_EARG on a bad element (unknown
+ * body, too many bodies or states, a name in use), RQ_ENOMEM. */
+int mbd_system_add_user(mbd_system *s, const char *name,
+    const char *const *bodies, int nbody, int naux, const double *s0,
+    int nout, const char *const *outname, mbd_user_fn fn, void *ctx,
+    rq_err *e);
+
+/* Adds a probe: a user element that only reports (outputs), with no
+ * forces and no states; fn's F and sdot are scratch.  Same rules. */
+int mbd_system_add_probe(mbd_system *s, const char *name,
+    const char *const *bodies, int nbody, int nout,
+    const char *const *outname, mbd_user_fn fn, void *ctx, rq_err *e);
+
+/* Adds the alias channel alias for the canonical channel target (as a
+ * line of the [output] section).  RQ_EDATA when target is unknown or
+ * alias taken. */
+int mbd_system_alias(mbd_system *s, const char *alias, const char *target,
+    rq_err *e);
+
+/* Index of the body named name, or -1. */
+int mbd_body_find(const mbd_system *s, const char *name);
+/* Total mass of the bodies, kg. */
+double mbd_system_mass(const mbd_system *s);
+/* Overrides the initial velocity v0 (ground) and angular velocity w0
+ * (ground) of body b. */
+void mbd_body_set_velocity(mbd_system *s, int b, const double *v0,
+    const double *w0);
+
 #endif

@@ -6,7 +6,9 @@
  * (7), then per body (v, w') (6), then lambda (nk), mu (nk), mu_N (nb).
  * Rows of F: kinematic (7 per body), dynamic (6 per body), velocity
  * constraints (nk, paired with lambda), position constraints (nk, with
- * mu), Euler-parameter normalisation (nb, with mu_N).
+ * mu), Euler-parameter normalisation (nb, with mu_N), then the
+ * auxiliary states s of the user elements (naux, differential: rows
+ * s' - sdot, mbd_user.c).
  *
  * The Jacobian is assembled from element blocks in the velocity
  * coordinates x = (r, pi') and mapped to q = (r, p) with the chain rule
@@ -30,8 +32,15 @@ enum { JM_PATTERN, JM_CSC, JM_DENSE };
 
 struct mbd_dae {
 	const mbd_system *s;
-	int nb, nk;
-	long n;
+	int nb, nk, naux;
+	long n, iaux;                /* size, index of the first aux state */
+	double *sdot;                /* naux */
+	double *uout;                /* outputs of one user element */
+	int uout_for;                /* its index, or -1 */
+	unsigned long gen, uout_gen; /* state generation, of the cache */
+	char *keep;                  /* pattern: entries of user blocks */
+	char *tkeep;                 /* per triplet, pattern pass */
+	int in_user;
 	mbd_bstate *bs;
 	mbd_bstate ground;
 	double *Ql, *Qm, *Qf;        /* 6 per body */
@@ -75,9 +84,32 @@ mbd_dae_states(mbd_dae *d, const double *y, const double *yp)
 {
 	int b;
 
+	d->gen++;
 	for (b = 0; b < d->nb; b++)
 		state_from(&d->bs[b], y + mbd_iq(b), y + mbd_iv(d->nb, b),
 		    yp ? yp + mbd_iv(d->nb, b) : NULL);
+}
+
+const double *
+mbd_dae_user_out(mbd_dae *d, int u, double t, const double *y)
+{
+	const mbd_user *us = &d->s->us[u];
+	const mbd_bstate *st[MBD_USER_MAXB];
+	double Q[6 * MBD_USER_MAXB], sd[MBD_USER_MAXAUX];
+	int b;
+
+	if (d->uout_for == u && d->uout_gen == d->gen)
+		return d->uout;
+	for (b = 0; b < us->nbody; b++)
+		st[b] = &d->bs[us->body[b]];
+	for (b = 0; b < us->nout; b++)
+		d->uout[b] = NAN;
+	if (mbd_user_eval(us, t, st, y + d->iaux + us->aux0, Q, sd, d->uout))
+		for (b = 0; b < us->nout; b++)
+			d->uout[b] = NAN;
+	d->uout_for = u;
+	d->uout_gen = d->gen;
+	return d->uout;
 }
 
 const mbd_bstate *
@@ -173,6 +205,9 @@ accumulate(mbd_dae *d, double t, const double *y, double *F)
 		double m = s->body[b].m;
 		v3_axpy(d->Qf + 6 * b, m, s->g);
 	}
+	if (s->nu && mbd_dae_user_apply(s, d->bs, &d->ground, t, y + d->iaux,
+	    d->Qf, d->sdot) != 0)
+		rc = 1;
 	return rc;
 }
 
@@ -212,6 +247,8 @@ mbd_dae_residual(mbd_dae *d, double t, const double *y, const double *yp,
 		}
 		F[mbd_imun(d->nb, d->nk, b)] = 0.5 * (st->pn2 - 1);
 	}
+	for (i = 0; i < d->naux; i++)
+		F[d->iaux + i] = yp[d->iaux + i] - d->sdot[i];
 	for (i = 0; i < d->n; i++)
 		if (!isfinite(F[i]))
 			return 1;
@@ -229,17 +266,21 @@ jadd(mbd_dae *d, long r, long c, double v)
 			long nc = d->captrip ? 2 * d->captrip : 4096;
 			long *a = realloc(d->tr, (size_t)nc * sizeof *a);
 			long *b = a ? realloc(d->tc, (size_t)nc * sizeof *b) : NULL;
+			char *f = b ? realloc(d->tkeep, (size_t)nc) : NULL;
 			if (a)
 				d->tr = a;
-			if (!a || !b) {
+			if (b)
+				d->tc = b;
+			if (!a || !b || !f) {
 				d->oom = 1;
 				return;
 			}
-			d->tc = b;
+			d->tkeep = f;
 			d->captrip = nc;
 		}
 		d->tr[d->ntrip] = r;
 		d->tc[d->ntrip] = c;
+		d->tkeep[d->ntrip] = (char)d->in_user;
 		d->ntrip++;
 		break;
 	case JM_CSC: {
@@ -382,6 +423,72 @@ put_col(mbd_dae *d, int a, long col, const double *v6, int qrow)
 	}
 }
 
+/* The blocks of the user elements: rows of their bodies' dynamic
+ * equations (-dQ/d.) and of their aux states (cj I - dsdot/d.).  Every
+ * entry is written whatever its value (the sequence of additions is
+ * fixed) and kept in the pattern (a tire out of contact at the pattern's
+ * random states has zero blocks that are not structurally zero). */
+static int
+user_blocks(mbd_dae *d, double t, double cj, const double *y)
+{
+	const mbd_system *s = d->s;
+	double K[12][12], Jx[6 * MBD_USER_MAXB + MBD_USER_MAXAUX][12];
+	double col[6 * MBD_USER_MAXB + MBD_USER_MAXAUX];
+	double Q0[6 * MBD_USER_MAXB], sd0[MBD_USER_MAXAUX], v6[6];
+	int j, a, c, i, k, rc = 0;
+
+	d->in_user = 1;
+	for (j = 0; j < s->nu; j++) {
+		const mbd_user *u = &s->us[j];
+		const mbd_bstate *st[MBD_USER_MAXB];
+		const double *sa = y + d->iaux + u->aux0;
+		int nr = 6 * u->nbody;
+		if (u->probe)
+			continue;
+		for (a = 0; a < u->nbody; a++)
+			st[a] = &d->bs[u->body[a]];
+		if (mbd_user_eval(u, t, st, sa, Q0, sd0, NULL) != 0)
+			rc = 1;
+		for (c = 0; c < u->nbody; c++) {
+			int bc = u->body[c];
+			if (mbd_user_jac_body(u, t, st, sa, c, Q0, sd0, Jx) != 0)
+				rc = 1;
+			for (a = 0; a < u->nbody; a++) {
+				for (i = 0; i < 6; i++)
+					for (k = 0; k < 12; k++)
+						K[i][k] = -Jx[6 * a + i][k];
+				/* x columns: K[0..6)[0..6); v columns: [6..12) */
+				put66(d, u->body[a], bc, K, 0, 0, 0, 1);
+				put66(d, u->body[a], bc, K, 0, 6, 0, 0);
+			}
+			for (i = 0; i < u->naux; i++) {
+				long row = d->iaux + u->aux0 + i;
+				for (k = 0; k < 6; k++)
+					v6[k] = -Jx[nr + i][k];
+				put_row(d, row, bc, v6, 1);
+				for (k = 0; k < 6; k++)
+					v6[k] = -Jx[nr + i][6 + k];
+				put_row(d, row, bc, v6, 0);
+			}
+		}
+		for (k = 0; k < u->naux; k++) {
+			long ccol = d->iaux + u->aux0 + k;
+			if (mbd_user_jac_aux(u, t, st, sa, k, Q0, sd0, col) != 0)
+				rc = 1;
+			for (a = 0; a < u->nbody; a++) {
+				for (i = 0; i < 6; i++)
+					v6[i] = -col[6 * a + i];
+				put_col(d, u->body[a], ccol, v6, 0);
+			}
+			for (i = 0; i < u->naux; i++)
+				jadd(d, d->iaux + u->aux0 + i, ccol, -col[nr + i] +
+				    (i == k ? cj : 0));
+		}
+	}
+	d->in_user = 0;
+	return rc;
+}
+
 /* The whole Jacobian through jadd in the current mode. */
 static int
 assemble(mbd_dae *d, double t, double cj, const double *y, const double *yp)
@@ -467,6 +574,9 @@ assemble(mbd_dae *d, double t, double cj, const double *y, const double *yp)
 				put66(d, bb[a], bb[c], o.dQdv, 6 * a, 6 * c, 0, 0);
 			}
 	}
+	/* user elements: forward differences (mbd_user.c) */
+	if (s->nu && user_blocks(d, t, cj, y) != 0)
+		rc = 1;
 	/* bodies */
 	for (b = 0; b < d->nb; b++) {
 		const mbd_bstate *st = &d->bs[b];
@@ -676,7 +786,7 @@ prune(mbd_dae *d, double *y, double *yp)
 		long c0 = d->colptr[j];
 		d->colptr[j] = u;
 		for (k = c0; k < d->colptr[j + 1]; k++) {
-			if (w[k] != 0 || !isfinite(w[k])) {
+			if (w[k] != 0 || !isfinite(w[k]) || d->keep[k]) {
 				map[k] = u;
 				d->rowind[u++] = d->rowind[k];
 			} else {
@@ -711,7 +821,10 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	d->s = s;
 	d->nb = s->nb;
 	d->nk = s->nkept;
-	d->n = mbd_neq(d->nb, d->nk);
+	d->naux = s->naux;
+	d->iaux = mbd_neq(d->nb, d->nk);
+	d->n = d->iaux + d->naux;
+	d->uout_for = -1;
 	m3_identity(d->ground.A);
 	d->ground.p[0] = 1;
 	d->ground.pn2 = 1;
@@ -724,8 +837,16 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	d->yw = malloc((size_t)d->n * sizeof *d->yw);
 	d->ypw = malloc((size_t)d->n * sizeof *d->ypw);
 	d->Fw = malloc((size_t)d->n * sizeof *d->Fw);
+	d->sdot = calloc((size_t)d->naux + 1, sizeof *d->sdot);
+	{
+		int ui, mo = 0;
+		for (ui = 0; ui < s->nu; ui++)
+			if (s->us[ui].nout > mo)
+				mo = s->us[ui].nout;
+		d->uout = calloc((size_t)mo + 1, sizeof *d->uout);
+	}
 	if (!d->bs || !d->Ql || !d->Qm || !d->Qf || !y || !yp || !d->yw ||
-	    !d->ypw || !d->Fw)
+	    !d->ypw || !d->Fw || !d->sdot || !d->uout)
 		goto oom;
 	/* pattern pass at a neutral state */
 	for (b = 0; b < d->nb; b++)
@@ -740,7 +861,8 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	d->rowind = malloc((size_t)(d->ntrip ? d->ntrip : 1) *
 	    sizeof *d->rowind);
 	d->colptr = calloc((size_t)d->n + 1, sizeof *d->colptr);
-	if (!perm || !d->slot || !d->rowind || !d->colptr)
+	d->keep = calloc((size_t)d->ntrip + 1, 1);
+	if (!perm || !d->slot || !d->rowind || !d->colptr || !d->keep)
 		goto oom;
 	for (k = 0; k < d->ntrip; k++) {
 		perm[k].key = d->tc[k] * d->n + d->tr[k];
@@ -757,12 +879,16 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 			u++;
 		}
 		d->slot[i] = u - 1;
+		if (d->tkeep[i])
+			d->keep[u - 1] = 1;
 	}
 	d->nnz = u;
 	for (k = 0; k < d->n; k++)
 		d->colptr[k + 1] += d->colptr[k];
 	free(d->tr);
 	free(d->tc);
+	free(d->tkeep);
+	d->tkeep = NULL;
 	d->tr = d->tc = NULL;
 	d->captrip = d->ntrip = 0;
 	free(perm);
@@ -801,6 +927,10 @@ mbd_dae_free(mbd_dae *d)
 	free(d->yw);
 	free(d->ypw);
 	free(d->Fw);
+	free(d->sdot);
+	free(d->uout);
+	free(d->keep);
+	free(d->tkeep);
 	free(d);
 }
 

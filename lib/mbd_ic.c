@@ -276,9 +276,10 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
     double *yp0, rq_err *e)
 {
 	int nb = s->nb, mk = s->nkept, n = 6 * nb, b, k, a;
-	long N = mbd_neq(nb, mk);
+	long N = mbd_neq(nb, mk), NA = N + s->naux;
 	double *J = NULL, *vel = NULL, *ddt = NULL, *S = NULL, *x = NULL;
 	double *Minv = NULL, *vx = NULL, *rhs = NULL, *vd = NULL;
+	double *sa = NULL, *sd = NULL;
 	mbd_bstate *bs = NULL, ground;
 	int rc = RQ_OK;
 	lapack_int info;
@@ -293,8 +294,10 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 	rhs = calloc((size_t)n + 1, sizeof *rhs);
 	vd = calloc((size_t)n + 1, sizeof *vd);
 	bs = calloc((size_t)nb + 1, sizeof *bs);
+	sa = calloc((size_t)s->naux + 1, sizeof *sa);
+	sd = calloc((size_t)s->naux + 1, sizeof *sd);
 	if (!J || !vel || !ddt || !S || !x || !Minv || !vx || !rhs || !vd ||
-	    !bs) {
+	    !bs || !sa || !sd) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -379,6 +382,16 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 				rhs[6 * bj + a] += o.Q[6 + a];
 		}
 	}
+	/* user elements at their initial auxiliary states */
+	for (k = 0; k < s->nu; k++)
+		if (s->us[k].naux)
+			memcpy(sa + s->us[k].aux0, s->us[k].s0,
+			    (size_t)s->us[k].naux * sizeof *sa);
+	if (s->nu && mbd_dae_user_apply(s, bs, &ground, t0, sa, rhs, sd) != 0) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "a user element refuses the "
+		    "initial state");
+		goto out;
+	}
 	if (mk > 0) {
 		/* (J Minv J^T) lambda = J Minv rhs + ddt */
 		eval_rows(s, bs, t0, 1, NULL, vel, ddt, J, mk);
@@ -414,8 +427,12 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 				    rhs[6 * b + a];
 		}
 	/* y0, yp0 */
-	memset(y0, 0, (size_t)N * sizeof *y0);
-	memset(yp0, 0, (size_t)N * sizeof *yp0);
+	memset(y0, 0, (size_t)NA * sizeof *y0);
+	memset(yp0, 0, (size_t)NA * sizeof *yp0);
+	for (k = 0; k < s->naux; k++) {
+		y0[N + k] = sa[k];
+		yp0[N + k] = sd[k];
+	}
 	for (b = 0; b < nb; b++) {
 		const double *p = q + 7 * b + 3, *w = vx + 6 * b + 3;
 		double *pd = yp0 + mbd_iq(b) + 3;
@@ -442,5 +459,7 @@ out:
 	free(rhs);
 	free(vd);
 	free(bs);
+	free(sa);
+	free(sd);
 	return rc;
 }

@@ -122,8 +122,23 @@ typedef struct mbd_force {
 	mbd_fn comp[3];       /* FORCE/TORQUE components f(t) */
 } mbd_force;
 
+/* A user element (mbd.h): bodies, auxiliary states aux0..aux0+naux of
+ * the system's auxiliary vector, outputs. */
+typedef struct mbd_user {
+	char *name;
+	int nbody, body[MBD_USER_MAXB];
+	int naux, aux0;
+	double *s0;
+	int nout;
+	char **outname;
+	mbd_user_fn fn;
+	void *ctx;
+	int probe;       /* outputs only: no forces, no states */
+} mbd_user;
+
 /* An output channel: what and which component. */
-enum mbd_chan_kind { CH_BODY, CH_MARKER, CH_JOINT, CH_FORCE, CH_ENERGY };
+enum mbd_chan_kind { CH_BODY, CH_MARKER, CH_JOINT, CH_FORCE, CH_ENERGY,
+	CH_USER };
 typedef struct mbd_channel {
 	char *name;
 	int kind, index, comp;
@@ -139,6 +154,7 @@ struct mbd_system {
 	mbd_force *fe; int nf;
 	mbd_curve **cv; int ncv;
 	mbd_channel *ch; size_t nch, nalias;
+	mbd_user *us; int nu, naux;   /* user elements, their auxiliary states */
 	double g[3];
 	mbd_opts opts;
 	int nrow;       /* constraint rows */
@@ -164,6 +180,8 @@ static inline long mbd_il(int nb, int k) { return 13L * nb + k; }
 static inline long mbd_imu(int nb, int nk, int k) { return 13L * nb + nk + k; }
 static inline long mbd_imun(int nb, int nk, int b) { return 13L * nb + 2L * nk + b; }
 static inline long mbd_neq(int nb, int nk) { return 14L * nb + 2L * nk; }
+/* The auxiliary states of the user elements follow: index of aux k. */
+static inline long mbd_iaux(int nb, int nk, int k) { return mbd_neq(nb, nk) + k; }
 
 /* ---- primitives (mbd_prim.c) --------------------------------------------- */
 
@@ -206,6 +224,28 @@ int mbd_force_eval(const mbd_system *s, const mbd_force *f,
     const mbd_bstate *bi, const mbd_bstate *bj, double t, int jac,
     mbd_force_out *o);
 
+/* ---- user elements (mbd_user.c) ------------------------------------------- */
+
+/* Evaluates u at the body states st[0..nbody) and aux states sa: Q (6
+ * per element body: force in ground axes, torque about the CoM in body
+ * axes, the engine's generalised forces), sdot, out (NULL: none).
+ * Returns 0 or 1 (the callback refused the state). */
+int mbd_user_eval(const mbd_user *u, double t, const mbd_bstate *const *st,
+    const double *sa, double *Q, double *sdot, double *out);
+/* Forward-difference Jacobian of (Q, sdot) of u in the velocity
+ * coordinates of body c (index among the element's bodies): the
+ * columns r, pi', v, w' (12) into Jx[row][12] for the rows 6 nbody Q
+ * rows then naux sdot rows; Q0, sd0 the values at the state. */
+int mbd_user_jac_body(const mbd_user *u, double t, const mbd_bstate *const *st,
+    const double *sa, int c, const double *Q0, const double *sd0,
+    double (*Jx)[12]);
+/* The column of aux state k: dQ/ds_k, dsdot/ds_k into col. */
+int mbd_user_jac_aux(const mbd_user *u, double t, const mbd_bstate *const *st,
+    const double *sa, int k, const double *Q0, const double *sd0, double *col);
+
+/* Frees the user elements of s (mbd_system_free). */
+void mbd_user_free_all(mbd_system *s);
+
 /* ---- the DAE (mbd_dae.c) -------------------------------------------------- */
 
 typedef struct mbd_dae mbd_dae;
@@ -238,6 +278,16 @@ int mbd_dae_jac_fd_csc(mbd_dae *d, double t, double cj, const double *y,
     const double *yp, const double *F0, const double *inc, double *vals,
     long *nres);
 int mbd_dae_ncolors(const mbd_dae *d);
+
+/* The outputs of user element u at the state y (cached per state: call
+ * mbd_dae_states first; the cache is dropped by the next state). */
+const double *mbd_dae_user_out(mbd_dae *d, int u, double t, const double *y);
+/* Aux derivatives of every user element at the state of d (after
+ * mbd_dae_states) with aux states sa: into sdot[0..s->naux); and adds
+ * their generalised forces to Q (6 per body) if Q. */
+int mbd_dae_user_apply(const mbd_system *s, const mbd_bstate *bs,
+    const mbd_bstate *ground, double t, const double *sa, double *Q,
+    double *sdot);
 
 /* Constraint violations at y: max |Phi| and max |Phi_x v + Phi_t| over
  * every row, the redundant ones included. */

@@ -1614,6 +1614,7 @@ mbd_system_free(mbd_system *s)
 		free(s->ch[c].name);
 	free(s->ch);
 	free(s->kept);
+	mbd_user_free_all(s);
 	free(s);
 }
 

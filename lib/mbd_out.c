@@ -402,6 +402,9 @@ mbd_channels_eval(const mbd_system *s, mbd_dae *d, double t, const double *y,
 			}
 			break;
 		}
+		case CH_USER:
+			v = mbd_dae_user_out(d, c->index, t, y)[c->comp];
+			break;
 		default:
 			v = energy(s, d, t, c->comp);
 		}

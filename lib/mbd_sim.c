@@ -83,14 +83,14 @@ ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 	mbd_sim *sim = data;
 	const double *y = N_VGetArrayPointer(yy);
 	double *w = N_VGetArrayPointer(ewt), h = 0;
-	long k, ndiff = 13L * sim->s->nb;
+	long k, ndiff = 13L * sim->s->nb, nalg = sim->n - sim->s->naux;
 
 	if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS)
 		return -1;
 	h = fabs(h);
 	for (k = 0; k < sim->n; k++) {
 		w[k] = 1 / (sim->o.rtol * fabs(y[k]) + sim->o.atol);
-		if (k >= ndiff)
+		if (k >= ndiff && k < nalg)
 			w[k] *= h;
 	}
 	return 0;
@@ -277,7 +277,7 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	{
 		double *id = N_VGetArrayPointer(sim->id);
 		for (k = 0; k < sim->n; k++)
-			id[k] = k < 13L * s->nb ? 1.0 : 0.0;
+			id[k] = k < 13L * s->nb || k >= sim->n - s->naux ? 1.0 : 0.0;
 	}
 	if (!(sim->ida = IDACreate(sim->ctx))) {
 		rc = rq_err_set(e, RQ_ECOMPUTE, "SUNDIALS: IDACreate failed");
