@@ -246,8 +246,13 @@ axis_setup(struct axis *a, double u, size_t n, int cubic)
 	t = u - (double)i;
 	a->n = 0;
 	if (!cubic) {
-		axis_add(a, i, 1 - t, -1);
-		axis_add(a, i + 1, t, 1);
+		a->n = 2;
+		a->idx[0] = i;
+		a->idx[1] = i + 1;
+		a->w[0] = 1 - t;
+		a->w[1] = t;
+		a->dw[0] = -1;
+		a->dw[1] = 1;
 	} else {
 		/* Catmull-Rom / Keys (a = -1/2) weights on nodes i-1..i+2 and
 		 * their derivatives in t (Keys 1981). */
@@ -265,16 +270,27 @@ axis_setup(struct axis *a, double u, size_t n, int cubic)
 			0.5 * (-2 * t + 3 * t2)
 		};
 
-		if (i == 0)
-			axis_add_virtual(a, n, 1, w[0], dw[0]);
-		else
-			axis_add(a, i - 1, w[0], dw[0]);
-		axis_add(a, i, w[1], dw[1]);
-		axis_add(a, i + 1, w[2], dw[2]);
-		if (i + 2 >= n)
-			axis_add_virtual(a, n, 0, w[3], dw[3]);
-		else
-			axis_add(a, i + 2, w[3], dw[3]);
+		int m;
+
+		if (i >= 1 && i + 2 < n) {     /* interior: four real nodes */
+			a->n = 4;
+			for (m = 0; m < 4; m++) {
+				a->idx[m] = i - 1 + (size_t)m;
+				a->w[m] = w[m];
+				a->dw[m] = dw[m];
+			}
+		} else {
+			if (i == 0)
+				axis_add_virtual(a, n, 1, w[0], dw[0]);
+			else
+				axis_add(a, i - 1, w[0], dw[0]);
+			axis_add(a, i, w[1], dw[1]);
+			axis_add(a, i + 1, w[2], dw[2]);
+			if (i + 2 >= n)
+				axis_add_virtual(a, n, 0, w[3], dw[3]);
+			else
+				axis_add(a, i + 2, w[3], dw[3]);
+		}
 	}
 	if (outside) {
 		int m;

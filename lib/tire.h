@@ -18,11 +18,13 @@
  *    Fslide at s_slide, load dependence through the points at 1x and 2x the
  *    nominal load, combined slip by the normalised generalised slip, self
  *    aligning torque through the pneumatic trail, rolling resistance.
- *  - Relaxation: the forces lag their steady-state values, states
- *    s = (fx, fy): ds/dt = (v_r / sigma)(F_ss - s), v_r = r_d |Omega| + v_low
- *    (the rolling speed plus a small regularising speed, so that at
- *    standstill the lag acts as a tread spring of stiffness dF0/sigma and
- *    nothing divides by zero).
+ *  - Relaxation: TMeasy's first-order tire dynamics (Rill 2006): the
+ *    states are the tread deflections s = (x_e, y_e), m; the force is
+ *    c x_e + d dx_e/dt, balanced against the steady-state force at the
+ *    slip velocity reduced by dx_e/dt.  Time constant d/c + dF0/(c v_r),
+ *    v_r = r_d |Omega| + v_low (relaxation length dF0/c); at standstill
+ *    the tread acts as a spring-damper (c, d), and nothing divides by
+ *    zero; with no load the force is exactly 0 and x_e decays with d/c.
  *
  * Frames: ground axes z up.  The body's orientation A (row-major) has the
  * body axes as columns; body y (column 1) is the spin axis.  Contact frame:
@@ -40,7 +42,7 @@ enum tire_contact { TIRE_POINT = 0, TIRE_ENVELOPING = 1 };
 
 #define TIRE_MAX_RIB 7     /* enveloping: ribs across the tread */
 #define TIRE_MAX_PT 31     /* enveloping: points per rib */
-#define TIRE_NSTATE 2      /* relaxation states: fx, fy lags (N) */
+#define TIRE_NSTATE 2      /* states: longitudinal, lateral tread deflection (m) */
 
 /* TMeasy characteristic curve points of one direction at 1x ([0]) and 2x
  * ([1]) the nominal load. */
@@ -67,19 +69,18 @@ typedef struct tire_params {
 	double width;      /* tread width, m */
 	double cz;         /* vertical stiffness, N/m */
 	double dz;         /* vertical damping, N s/m */
-	double fz_nom;     /* nominal load, N */
-	double mu;         /* friction coefficient the curves hold for (road mu factor 1) */
+	double fz_nom;     /* nominal load, N (the curves' 1x load) */
+	double fz_max;     /* load beyond which the curves are not extrapolated, N */
+	double mu;         /* tire-road friction coefficient (road mu factor 1) */
+	double mu0;        /* friction coefficient the curve points were measured at */
 	tire_curve x, y;   /* longitudinal and lateral curves (keys x.df0_1, x.df0_2, ...) */
-	double nto0;       /* pneumatic trail / contact length at zero lateral slip, at 1x load */
-	double nto0_2;     /*   ... at 2x load */
-	double synto0;     /* lateral slip where the trail changes sign, at 1x load */
-	double synto0_2;   /*   ... at 2x load */
-	double syntoe;     /* lateral slip where the trail vanishes, at 1x load */
-	double syntoe_2;   /*   ... at 2x load */
+	double nto0[2];    /* pneumatic trail / patch length at zero lateral slip (keys nto0_1, nto0_2) */
+	double synto0[2];  /* lateral slip where the trail changes sign */
+	double syntoe[2];  /* lateral slip where the trail vanishes */
 	double rr;         /* rolling resistance coefficient */
-	double sigma_x;    /* longitudinal relaxation length, m */
-	double sigma_y;    /* lateral relaxation length, m */
-	double v_low;      /* regularising speed of the slips and the relaxation, m/s */
+	double cx, cy;     /* tread (longitudinal, lateral) stiffness, N/m */
+	double dx, dy;     /* tread damping, N s/m; relaxation length dF0/c */
+	double v_low;      /* regularising speed of the slips, m/s (TMeasy's v_N) */
 	int nrib;          /* enveloping: ribs across the width, 1..TIRE_MAX_RIB */
 	int npt;           /* enveloping: points per rib, 3..TIRE_MAX_PT */
 	double env_len;    /* enveloping: sampled half-length fore and aft, m (< r0) */
@@ -119,11 +120,18 @@ typedef struct tire_out {
 	double fx, fy, fz;   /* in the contact frame (longitudinal, lateral, normal) */
 	double kappa, alpha; /* longitudinal slip, slip angle (rad) */
 	double defl;         /* radial deflection, m */
-	double h_eff;        /* effective road height under the wheel (enveloping) */
+	double h_eff;        /* effective road plane's height under the wheel centre, m */
 	double n_eff[3];     /* effective road normal */
 	double cp[3];        /* contact point, ground */
 	int contact;         /* 1 in contact, 0 airborne */
 } tire_out;
+
+/* The steady-state TMeasy slip forces (N) at load fz (N), slips
+ * sx = -v_sx / v_T (longitudinal, > 0 driving) and sy = -v_sy / v_T
+ * (lateral), on a road of friction factor mu_road: what tire_eval's tread
+ * dynamics converge to.  0, or 1 for non-finite input.  Pure. */
+int tire_steady(const tire_params *p, double fz, double sx, double sy,
+    double mu_road, double *fx, double *fy);
 
 /* Pure function: forces from the body state, the road and the relaxation
  * states s[0..nstate); ds[0..nstate) receives ds/dt.  Returns 0, or 1 when
