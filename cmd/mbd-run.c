@@ -3,7 +3,12 @@
  * lib/mbd.h and writes the output channels as CSV t,<channels> at the
  * output step, with the run's metadata as `# key = value` comments
  * (solver statistics and figures known only at the end after the rows).
+ * With -V VEHICLE it builds the full vehicle of lib/mbd_vehicle.h on a
+ * road grid (rgrd, -r or standard input) or a flat road, settles it
+ * (rows of the settle are not written) and runs it at the speed.
  */
+#include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,9 +19,17 @@
 #include "csvio.h"
 #include "kv.h"
 #include "mbd.h"
+#include "mbd_vehicle.h"
+#include "rgrd.h"
+#include "road.h"
 
 enum { OPT_DT_OUT = CLI_OPT_FIRST_PRIVATE, OPT_RTOL, OPT_ATOL, OPT_LINSOL,
-	OPT_JACOBIAN };
+	OPT_JACOBIAN, OPT_FLAT, OPT_SET, OPT_SPEED, OPT_START, OPT_DISTANCE };
+
+/* Output rows within this fraction of dt before the end of the settle
+ * belong to the run. */
+#define RUN_T_SLACK 1e-9
+#define RUN_MAX_SET 256
 
 static void
 usage(FILE *fp)
@@ -26,10 +39,28 @@ usage(FILE *fp)
 	    "               [-c PATTERN] [--linsol klu|dense] "
 	    "[--jacobian analytic|fd]\n"
 	    "               [-o FILE] [-v]\n"
-	    "Simulates the multibody model MODEL (mbd-model(5)) on SUNDIALS IDA "
-	    "and writes\nCSV t,<channels> at the output step.\n"
+	    "       mbd-run -V VEHICLE [-r ROAD] [-i INDEX] [--flat] "
+	    "[--set KEY=VALUE]...\n"
+	    "               [--speed V] [--start X] [-t TEND | --distance D] "
+	    "[--dt-out DT]\n"
+	    "               [-c PATTERN] [-o FILE] [-v]\n"
+	    "Simulates the multibody model MODEL (mbd-model(5)), or the vehicle "
+	    "VEHICLE\n(mbd-vehicle(5)) on a road, on SUNDIALS IDA and writes "
+	    "CSV t,<channels> at\nthe output step.\n"
 	    "  -m MODEL         the model file\n"
-	    "  -t TEND          end time, s (default: the model's t_end)\n"
+	    "  -V VEHICLE       the vehicle file\n"
+	    "  -r ROAD          the road grid (rgrd; default standard input)\n"
+	    "  -i INDEX         the road frame with realization index INDEX "
+	    "(default: the\n                   first)\n"
+	    "  --flat           a flat road z = 0 instead of a grid\n"
+	    "  --set KEY=VALUE  override a vehicle parameter (repeatable)\n"
+	    "  --speed V        forward speed, m/s (default 10)\n"
+	    "  --start X        x of the front axle when the output starts, m\n"
+	    "                   (default: the road's first x)\n"
+	    "  --distance D     run until the vehicle has gone D metres (at the "
+	    "speed)\n"
+	    "  -t TEND          end time, s (default: the model's t_end; vehicle "
+	    "1 s)\n"
 	    "  --dt-out DT      output step, s (default: the model's dt_out)\n"
 	    "  --rtol R         relative tolerance (default: the model's)\n"
 	    "  --atol A         absolute tolerance (default: the model's)\n"
@@ -94,13 +125,28 @@ main(int argc, char **argv)
 		{ "channels", required_argument, NULL, 'c' },
 		{ "linsol", required_argument, NULL, OPT_LINSOL },
 		{ "jacobian", required_argument, NULL, OPT_JACOBIAN },
+		{ "vehicle", required_argument, NULL, 'V' },
+		{ "road", required_argument, NULL, 'r' },
+		{ "index", required_argument, NULL, 'i' },
+		{ "flat", no_argument, NULL, OPT_FLAT },
+		{ "set", required_argument, NULL, OPT_SET },
+		{ "speed", required_argument, NULL, OPT_SPEED },
+		{ "start", required_argument, NULL, OPT_START },
+		{ "distance", required_argument, NULL, OPT_DISTANCE },
 		CLI_COMMON_LONG,
 		{ NULL, 0, NULL, 0 }
 	};
 	cli_common cc = { .usage = usage };
-	const char *model = NULL, *pattern = NULL;
+	const char *model = NULL, *pattern = NULL, *vpath = NULL, *rpath = NULL;
+	const char *sets[RUN_MAX_SET];
 	double tend = 0, dt = 0, rtol = 0, atol = 0, t0, t, *row;
-	int linsol = -1, jac = -1, c, rc;
+	double speed = 10, start = NAN, dist = 0, settle = 0;
+	long rindex = -1;
+	int linsol = -1, jac = -1, c, rc, flat = 0, nset = 0, vopt = 0;
+	mbd_vehicle *veh = NULL;
+	road *rd = NULL;
+	rgrd_info rinfo;
+	int have_rinfo = 0;
 	size_t *idx, n, k;
 	long nsel, nrows = 0;
 	const char **names;
@@ -114,9 +160,51 @@ main(int argc, char **argv)
 	rq_err e;
 
 	cli_init(argv);
-	while ((c = getopt_long(argc, argv, "m:t:c:" CLI_COMMON_SHORT,
+	while ((c = getopt_long(argc, argv, "m:t:c:V:r:i:" CLI_COMMON_SHORT,
 	    longopts, NULL)) != -1) {
 		switch (c) {
+		case 'V':
+			vpath = optarg;
+			break;
+		case 'r':
+			rpath = optarg;
+			break;
+		case 'i': {
+			char *end;
+			rindex = strtol(optarg, &end, 10);
+			if (end == optarg || *end || rindex < 0)
+				cli_opt_error(&cc, "-i: expected a realization index "
+				    ">= 0, not '%s'", optarg);
+			break;
+		}
+		case OPT_FLAT:
+			flat = 1;
+			break;
+		case OPT_SET:
+			if (nset == RUN_MAX_SET)
+				cli_opt_error(&cc, "--set: more than %d", RUN_MAX_SET);
+			else if (!strchr(optarg, '='))
+				cli_opt_error(&cc, "--set: expected KEY=VALUE, not '%s'",
+				    optarg);
+			else
+				sets[nset++] = optarg;
+			break;
+		case OPT_SPEED:
+			vopt = 1;
+			if (cli_parse_double(optarg, &speed) != 0 || !(speed >= 0))
+				cli_opt_error(&cc, "--speed: expected a speed >= 0, "
+				    "not '%s'", optarg);
+			break;
+		case OPT_START:
+			if (cli_parse_double(optarg, &start) != 0)
+				cli_opt_error(&cc, "--start: expected a number, not "
+				    "'%s'", optarg);
+			break;
+		case OPT_DISTANCE:
+			if (cli_parse_double(optarg, &dist) != 0 || !(dist > 0))
+				cli_opt_error(&cc, "--distance: expected a positive "
+				    "distance, not '%s'", optarg);
+			break;
 		case 'm':
 			model = optarg;
 			break;
@@ -169,17 +257,77 @@ main(int argc, char **argv)
 				cc.nerr++;
 		}
 	}
-	if (!model)
-		cli_opt_error(&cc, "-m MODEL is required");
+	if (!model && !vpath)
+		cli_opt_error(&cc, "-m MODEL is required (or -V VEHICLE)");
+	if (model && vpath)
+		cli_opt_error(&cc, "-m and -V exclude each other");
+	if (model && (rpath || flat || nset || dist > 0 || isfinite(start) ||
+	    rindex >= 0 || vopt))
+		cli_opt_error(&cc, "-r, -i, --flat, --set, --speed, --start and "
+		    "--distance need -V VEHICLE");
+	if (rpath && flat)
+		cli_opt_error(&cc, "-r and --flat exclude each other");
+	if (dist > 0 && tend > 0)
+		cli_opt_error(&cc, "-t and --distance exclude each other");
+	if (dist > 0 && !(speed > 0))
+		cli_opt_error(&cc, "--distance needs a speed > 0");
 	if (optind < argc)
 		cli_opt_error(&cc, "unexpected argument '%s'", argv[optind]);
 	cli_check_usage(&cc);
 
-	if (mbd_model_read(&s, model, &e) != RQ_OK)
-		die_err(&e);
-	o = mbd_system_opts(s);
-	if (tend > 0)
-		o.t_end = tend;
+	if (model) {
+		if (mbd_model_read(&s, model, &e) != RQ_OK)
+			die_err(&e);
+		o = mbd_system_opts(s);
+		if (tend > 0)
+			o.t_end = tend;
+	} else {
+		mbd_vehicle_run vr = { .speed = speed, .lateral = 0,
+			.contact = -1 };
+		double xmin, xmax, ymin, ymax;
+		if (mbd_vehicle_read(&veh, vpath, sets, nset, &e) != RQ_OK)
+			die_err(&e);
+		if (flat) {
+			if (road_flat(&rd, 0, ROAD_MU_DEFAULT, &e) != RQ_OK)
+				die_err(&e);
+		} else {
+			FILE *fp = cli_in_open(rpath);
+			rgrd_reader *rr;
+			const char *rn = rpath ? rpath : "<stdin>";
+			if (rgrd_reader_new(&rr, fp, rn, &e) != RQ_OK)
+				die_err(&e);
+			/* the frame whose realization index is INDEX (as
+			 * road-to-rgr -i), or the first */
+			while ((rc = rgrd_reader_next(rr, &rinfo, &e)) == 1 &&
+			    rindex >= 0 && rinfo.index != (uint64_t)rindex)
+				;
+			if (rc == 0)
+				die("%s: no frame with realization index %ld", rn,
+				    rindex);
+			if (rc < 0 || road_from_rgrd(&rd, rr, &rinfo, &e) != RQ_OK)
+				die_err(&e);
+			have_rinfo = 1;
+			rgrd_reader_free(rr);
+			if (fp != stdin)
+				fclose(fp);
+		}
+		road_bounds(rd, &xmin, &xmax, &ymin, &ymax);
+		vr.start = isfinite(start) ? start : flat ? 0 : xmin;
+		vr.lateral = flat ? 0 : 0.5 * (ymin + ymax);
+		if (mbd_vehicle_build(veh, rd, &vr, &s, &e) != RQ_OK)
+			die("%s: %s", vpath, e.msg);
+		o = mbd_system_opts(s);
+		mbd_vehicle_solver(veh, &o);
+		if (dt > 0)
+			o.dt_out = dt;
+		settle = mbd_vehicle_settle(veh);
+		/* the settle ends on an output row */
+		settle = ceil(settle / o.dt_out - RUN_T_SLACK) * o.dt_out;
+		if (dist > 0)
+			tend = dist / speed;
+		o.t_end = settle + (tend > 0 ? tend : 1);
+		model = vpath;
+	}
 	if (dt > 0)
 		o.dt_out = dt;
 	if (rtol > 0)
@@ -218,8 +366,31 @@ main(int argc, char **argv)
 	    st.ic_iters);
 
 	kv_set(&meta, "program", "mbd-run " RQ_VERSION, NULL);
-	kv_set(&meta, "model", model, NULL);
-	kv_setf(&meta, NULL, "model_crc32", "%08lx", file_crc(model));
+	if (veh) {
+		int k2;
+		kv_set(&meta, "vehicle", vpath, NULL);
+		kv_setf(&meta, NULL, "vehicle_crc32", "%08lx", file_crc(vpath));
+		for (k2 = 0; k2 < nset; k2++) {
+			char key[32];
+			snprintf(key, sizeof key, "set_%d", k2 + 1);
+			kv_set(&meta, key, sets[k2], NULL);
+		}
+		setd(&meta, "total_mass", mbd_vehicle_mass(veh));
+		setd(&meta, "speed", speed);
+		setd(&meta, "settle", settle);
+		if (have_rinfo) {
+			kv_set(&meta, "road", rpath ? rpath : "<stdin>", NULL);
+			kv_setf(&meta, NULL, "road_index", "%llu",
+			    (unsigned long long)rinfo.index);
+			kv_setf(&meta, NULL, "road_seed", "%llu",
+			    (unsigned long long)rinfo.seed);
+		} else {
+			kv_set(&meta, "road", "flat", NULL);
+		}
+	} else {
+		kv_set(&meta, "model", model, NULL);
+		kv_setf(&meta, NULL, "model_crc32", "%08lx", file_crc(model));
+	}
 	if (info.title)
 		kv_set(&meta, "title", info.title, NULL);
 	kv_set(&meta, "units", "SI", NULL);
@@ -248,7 +419,9 @@ main(int argc, char **argv)
 		die_err(&e);
 	kv_free(&meta);
 	while ((rc = mbd_sim_next(sim, &t, row + 1, &e)) == 1) {
-		row[0] = t;
+		if (t < settle - RUN_T_SLACK * o.dt_out)
+			continue;
+		row[0] = t - settle;
 		if (csvio_write_row(out, row, n + 1, &e) != RQ_OK)
 			die_err(&e);
 		if (++nrows % 64 == 0)
@@ -283,6 +456,8 @@ main(int argc, char **argv)
 	kv_free(&meta);
 	mbd_sim_free(sim);
 	mbd_system_free(s);
+	mbd_vehicle_free(veh);
+	road_free(rd);
 	free(idx);
 	free(names);
 	free(row);

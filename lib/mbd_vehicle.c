@@ -1,0 +1,1127 @@
+/*
+ * mbd_vehicle.c — the full-vehicle template (mbd_vehicle.h): the vehicle
+ * file (mbd-vehicle(5)) and the multibody system built from it.
+ *
+ * The system is written as an mbd-model(5) text in memory and read by
+ * the engine's own parser (one description of bodies, markers, joints
+ * and force elements, the same checks), then the user elements are
+ * added: the four tires (lib/tire on each belt body), the driver and a
+ * probe per corner for the wheel travel; and the channel names of
+ * DESIGN.md as aliases.
+ *
+ * Geometry follows Project Chrono's vehicle conventions (X forward, Y
+ * left, Z up; each axle's hardpoints given for the left side in an axle
+ * frame at the axle's location in the chassis frame, the right side
+ * mirrored y -> -y).
+ *
+ * Controllers (documented in mbd-vehicle(5)):
+ *  - speed: drive torque T = kp (V - vx) + ki s, s' = V - vx, vx the
+ *    chassis CoM velocity along the chassis x axis, T split equally over
+ *    the four wheels about their spin axes, the reaction on the uprights;
+ *  - steering: a servo on the rack (the pinion's force on the rack,
+ *    F = -k (u - u_cmd) - c u', u the rack travel in the chassis), with
+ *    the command u_cmd = ky (y - y_path) + kpsi psi (a straight-line path
+ *    along x, psi the yaw of the chassis), clipped to +-rack.travel.
+ */
+#include "mbd_vehicle.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+#include <errno.h>
+
+#include "mbd_int.h"
+#include "tire.h"
+
+#define VH_MAXTAB 64
+#define VH_G 9.81
+/* Chrono's inch in metres (HMMWV_DoubleWishbone.cpp in2m). */
+
+/* ---- parameters -------------------------------------------------------- */
+
+typedef struct vh_axle {
+	double loc[3];
+	double spindle[3], upright[3], uca_f[3], uca_b[3], uca_u[3], uca_cm[3];
+	double lca_f[3], lca_b[3], lca_u[3], lca_cm[3], spring_c[3], spring_a[3];
+	double shock_c[3], shock_a[3], tierod_c[3], tierod_u[3];
+	double m_spindle, m_upright, m_uca, m_lca, m_wheel;
+	double J_spindle[3], J_upright[3], J_uca[3], J_lca[3], J_wheel[3];
+	double spring_l0, spring_x[VH_MAXTAB], spring_f[VH_MAXTAB];
+	int spring_n, spring_fn;
+	double spring_scale, spring_min, spring_max, stop_k;
+	double shock_comp, shock_reb, shock_scale;
+	double bk, bc, bkr, bcr;
+	double m_belt, J_belt[3], belt_k[3], belt_c[3], belt_kr[3], belt_cr[3];
+	tire_params tire;
+} vh_axle;
+
+typedef struct vh_tirectx {
+	const tire_params *p;
+	const road *rd;
+} vh_tirectx;
+
+typedef struct vh_driver {
+	double speed, lateral;
+	double kp, ki, tmax;
+	double ky, kpsi, servo_k, servo_c, travel;
+	double rack0[3];   /* rack CoM relative to the chassis CoM, chassis axes */
+} vh_driver;
+
+typedef struct vh_corner {
+	double z0;         /* design wheel-centre height in the chassis frame */
+	double c0[3];      /* wheel centre relative to the chassis CoM, chassis axes */
+} vh_corner;
+
+struct mbd_vehicle {
+	char *name;
+	unsigned long crc;
+	double m_chassis, J_chassis[6], cg[3];
+	double m_rack, J_rack[3];
+	vh_axle ax[2];        /* front, rear */
+	vh_driver drv;
+	double settle, rtol, atol, dt_out, h_max;
+	int max_order;
+	vh_tirectx tctx[4];
+	vh_corner corner[4];
+};
+
+enum { P_NUM, P_VEC, P_TAB, P_INT };
+
+typedef struct vh_param {
+	char key[48];
+	int type, n;         /* P_VEC: 3 (or 3|6 for inertia: n = 6 allows 3) */
+	double *d;
+	int *cnt;            /* P_TAB */
+	int req, set;
+} vh_param;
+
+typedef struct vh_tab {
+	vh_param p[200];
+	int n;
+} vh_tab;
+
+static void
+padd(vh_tab *t, const char *pre, const char *key, int type, int n,
+    double *d, int *cnt, int req)
+{
+	vh_param *p = &t->p[t->n++];
+
+	snprintf(p->key, sizeof p->key, "%s%s%s", pre, *pre ? "." : "", key);
+	p->type = type;
+	p->n = n;
+	p->d = d;
+	p->cnt = cnt;
+	p->req = req;
+	p->set = 0;
+}
+
+static void
+axle_params(vh_tab *t, const char *pre, vh_axle *a)
+{
+	static const char *const pts[] = { "location", "spindle", "upright",
+		"uca.front", "uca.back", "uca.upright", "uca.cm", "lca.front",
+		"lca.back", "lca.upright", "lca.cm", "spring.chassis", "spring.arm",
+		"shock.chassis", "shock.arm", "tierod.chassis", "tierod.upright" };
+	double *pp[17];
+	int k;
+
+	pp[0] = a->loc; pp[1] = a->spindle; pp[2] = a->upright;
+	pp[3] = a->uca_f; pp[4] = a->uca_b; pp[5] = a->uca_u; pp[6] = a->uca_cm;
+	pp[7] = a->lca_f; pp[8] = a->lca_b; pp[9] = a->lca_u; pp[10] = a->lca_cm;
+	pp[11] = a->spring_c; pp[12] = a->spring_a; pp[13] = a->shock_c;
+	pp[14] = a->shock_a; pp[15] = a->tierod_c; pp[16] = a->tierod_u;
+	for (k = 0; k < 17; k++)
+		padd(t, pre, pts[k], P_VEC, 3, pp[k], NULL, 1);
+	padd(t, pre, "spindle.mass", P_NUM, 1, &a->m_spindle, NULL, 1);
+	padd(t, pre, "spindle.inertia", P_VEC, 3, a->J_spindle, NULL, 1);
+	padd(t, pre, "upright.mass", P_NUM, 1, &a->m_upright, NULL, 1);
+	padd(t, pre, "upright.inertia", P_VEC, 3, a->J_upright, NULL, 1);
+	padd(t, pre, "uca.mass", P_NUM, 1, &a->m_uca, NULL, 1);
+	padd(t, pre, "uca.inertia", P_VEC, 3, a->J_uca, NULL, 1);
+	padd(t, pre, "lca.mass", P_NUM, 1, &a->m_lca, NULL, 1);
+	padd(t, pre, "lca.inertia", P_VEC, 3, a->J_lca, NULL, 1);
+	padd(t, pre, "wheel.mass", P_NUM, 1, &a->m_wheel, NULL, 1);
+	padd(t, pre, "wheel.inertia", P_VEC, 3, a->J_wheel, NULL, 1);
+	padd(t, pre, "spring.free_length", P_NUM, 1, &a->spring_l0, NULL, 1);
+	padd(t, pre, "spring.deflection", P_TAB, VH_MAXTAB, a->spring_x,
+	    &a->spring_n, 1);
+	padd(t, pre, "spring.force", P_TAB, VH_MAXTAB, a->spring_f,
+	    &a->spring_fn, 1);
+	padd(t, pre, "spring.scale", P_NUM, 1, &a->spring_scale, NULL, 0);
+	padd(t, pre, "spring.min_length", P_NUM, 1, &a->spring_min, NULL, 1);
+	padd(t, pre, "spring.max_length", P_NUM, 1, &a->spring_max, NULL, 1);
+	padd(t, pre, "spring.stop_stiffness", P_NUM, 1, &a->stop_k, NULL, 1);
+	padd(t, pre, "shock.compression", P_NUM, 1, &a->shock_comp, NULL, 1);
+	padd(t, pre, "shock.rebound", P_NUM, 1, &a->shock_reb, NULL, 1);
+	padd(t, pre, "shock.scale", P_NUM, 1, &a->shock_scale, NULL, 0);
+	padd(t, pre, "bushing.k", P_NUM, 1, &a->bk, NULL, 1);
+	padd(t, pre, "bushing.c", P_NUM, 1, &a->bc, NULL, 1);
+	padd(t, pre, "bushing.kr", P_NUM, 1, &a->bkr, NULL, 1);
+	padd(t, pre, "bushing.cr", P_NUM, 1, &a->bcr, NULL, 1);
+	padd(t, pre, "belt.mass", P_NUM, 1, &a->m_belt, NULL, 1);
+	padd(t, pre, "belt.inertia", P_VEC, 3, a->J_belt, NULL, 1);
+	padd(t, pre, "belt.k", P_VEC, 3, a->belt_k, NULL, 1);
+	padd(t, pre, "belt.c", P_VEC, 3, a->belt_c, NULL, 1);
+	padd(t, pre, "belt.kr", P_VEC, 3, a->belt_kr, NULL, 1);
+	padd(t, pre, "belt.cr", P_VEC, 3, a->belt_cr, NULL, 1);
+}
+
+static void
+all_params(vh_tab *t, mbd_vehicle *v)
+{
+	t->n = 0;
+	padd(t, "chassis", "mass", P_NUM, 1, &v->m_chassis, NULL, 1);
+	padd(t, "chassis", "inertia", P_VEC, 6, v->J_chassis, NULL, 1);
+	padd(t, "chassis", "cg", P_VEC, 3, v->cg, NULL, 1);
+	padd(t, "steering", "rack.mass", P_NUM, 1, &v->m_rack, NULL, 1);
+	padd(t, "steering", "rack.inertia", P_VEC, 3, v->J_rack, NULL, 1);
+	padd(t, "steering", "servo_k", P_NUM, 1, &v->drv.servo_k, NULL, 1);
+	padd(t, "steering", "servo_c", P_NUM, 1, &v->drv.servo_c, NULL, 1);
+	padd(t, "steering", "travel", P_NUM, 1, &v->drv.travel, NULL, 1);
+	padd(t, "driver", "kp", P_NUM, 1, &v->drv.kp, NULL, 1);
+	padd(t, "driver", "ki", P_NUM, 1, &v->drv.ki, NULL, 1);
+	padd(t, "driver", "max_torque", P_NUM, 1, &v->drv.tmax, NULL, 1);
+	padd(t, "driver", "ky", P_NUM, 1, &v->drv.ky, NULL, 1);
+	padd(t, "driver", "kpsi", P_NUM, 1, &v->drv.kpsi, NULL, 1);
+	padd(t, "run", "settle", P_NUM, 1, &v->settle, NULL, 0);
+	padd(t, "solver", "rtol", P_NUM, 1, &v->rtol, NULL, 0);
+	padd(t, "solver", "atol", P_NUM, 1, &v->atol, NULL, 0);
+	padd(t, "solver", "dt_out", P_NUM, 1, &v->dt_out, NULL, 0);
+	padd(t, "solver", "h_max", P_NUM, 1, &v->h_max, NULL, 0);
+	axle_params(t, "front", &v->ax[0]);
+	axle_params(t, "rear", &v->ax[1]);
+}
+
+static int
+parse_nums(const char *val, double *out, int max, int *got)
+{
+	const char *p = val;
+	char *end;
+	int n = 0;
+
+	for (;;) {
+		while (*p == ' ' || *p == '\t' || *p == ',')
+			p++;
+		if (!*p)
+			break;
+		if (n == max)
+			return -1;
+		out[n] = strtod(p, &end);
+		if (end == p || !isfinite(out[n]))
+			return -1;
+		if (*end && *end != ' ' && *end != '\t' && *end != ',')
+			return -1;
+		n++;
+		p = end;
+	}
+	*got = n;
+	return 0;
+}
+
+/* Sets key = val; where names the place for messages ("file:line"). */
+static int
+set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
+    const char *where, rq_err *e)
+{
+	int k, got = 0;
+	double buf[VH_MAXTAB];
+
+	if (!strncmp(key, "front.tire.", 11) || !strncmp(key, "rear.tire.", 10)) {
+		int ax = key[0] == 'r';
+		const char *sub = key + (ax ? 10 : 11);
+		rq_err te;
+		if (tire_param_set(&v->ax[ax].tire, sub, val, &te) != RQ_OK)
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': %s", where,
+			    key, te.msg);
+		return RQ_OK;
+	}
+	if (!strncmp(key, "tire.", 5)) {
+		rq_err te;
+		for (k = 0; k < 2; k++)
+			if (tire_param_set(&v->ax[k].tire, key + 5, val, &te) != RQ_OK)
+				return rq_err_set(e, RQ_EDATA, "%s: key '%s': %s", where,
+				    key, te.msg);
+		return RQ_OK;
+	}
+	for (k = 0; k < t->n; k++)
+		if (strcmp(t->p[k].key, key) == 0)
+			break;
+	if (k == t->n)
+		return rq_err_set(e, RQ_EDATA, "%s: unknown key '%s' (see "
+		    "mbd-vehicle(5))", where, key);
+	if (parse_nums(val, buf, t->p[k].type == P_TAB ? VH_MAXTAB : 6, &got) !=
+	    0)
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': bad number list '%s'",
+		    where, key, val);
+	switch (t->p[k].type) {
+	case P_NUM:
+		if (got != 1)
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': one number "
+			    "expected, got %d", where, key, got);
+		break;
+	case P_VEC:
+		if (got != 3 && !(t->p[k].n == 6 && got == 6))
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': %s numbers "
+			    "expected, got %d", where, key, t->p[k].n == 6 ?
+			    "3 or 6" : "3", got);
+		if (t->p[k].n == 6 && got == 3)
+			buf[3] = buf[4] = buf[5] = 0;
+		got = t->p[k].n;
+		break;
+	default:
+		if (got < 2)
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': a table of at "
+			    "least 2 numbers expected", where, key);
+		*t->p[k].cnt = got;
+	}
+	memcpy(t->p[k].d, buf, (size_t)got * sizeof *buf);
+	t->p[k].set = 1;
+	return RQ_OK;
+}
+
+static void
+axle_defaults(vh_axle *a)
+{
+	a->spring_scale = 1;
+	a->shock_scale = 1;
+	tire_params_default(&a->tire);
+}
+
+static int
+check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
+{
+	int k, a, i;
+
+	for (k = 0; k < t->n; k++)
+		if (t->p[k].req && !t->p[k].set)
+			return rq_err_set(e, RQ_EDATA, "%s: missing key '%s'", name,
+			    t->p[k].key);
+	if (!(v->m_chassis > 0) || !(v->m_rack > 0))
+		return rq_err_set(e, RQ_EDATA, "%s: masses must be positive", name);
+	for (a = 0; a < 2; a++) {
+		vh_axle *x = &v->ax[a];
+		const char *an = a ? "rear" : "front";
+		if (x->spring_n != x->spring_fn)
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s.spring.force': %d "
+			    "values for %d deflections", name, an, x->spring_fn,
+			    x->spring_n);
+		for (i = 1; i < x->spring_n; i++)
+			if (!(x->spring_x[i] > x->spring_x[i - 1]))
+				return rq_err_set(e, RQ_EDATA, "%s: key "
+				    "'%s.spring.deflection': not increasing", name, an);
+		if (!(x->m_spindle > 0) || !(x->m_upright > 0) || !(x->m_uca > 0) ||
+		    !(x->m_lca > 0) || !(x->m_wheel >= 0) || !(x->m_belt > 0))
+			return rq_err_set(e, RQ_EDATA, "%s: %s: masses must be "
+			    "positive", name, an);
+		if (!(x->spring_l0 > 0) || !(x->spring_min < x->spring_max) ||
+		    !(x->stop_k >= 0) || !(x->spring_scale > 0) ||
+		    !(x->shock_scale >= 0) || !(x->shock_comp >= 0) ||
+		    !(x->shock_reb >= 0))
+			return rq_err_set(e, RQ_EDATA, "%s: %s: spring or shock "
+			    "parameters out of range (free_length > 0, min_length < "
+			    "max_length, scales > 0)", name, an);
+		if (!(x->bk > 0) || !(x->bc >= 0) || !(x->bkr >= 0) ||
+		    !(x->bcr >= 0))
+			return rq_err_set(e, RQ_EDATA, "%s: %s: bushing parameters "
+			    "out of range", name, an);
+		if (tire_params_check(&x->tire, e) != RQ_OK) {
+			rq_err te = *e;
+			return rq_err_set(e, RQ_EDATA, "%s: %s.tire: %s", name, an,
+			    te.msg);
+		}
+	}
+	if (!(v->settle >= 0) || !(v->rtol > 0) || !(v->atol > 0) ||
+	    !(v->dt_out > 0) || !(v->h_max >= 0))
+		return rq_err_set(e, RQ_EDATA, "%s: run.settle >= 0, solver.rtol, "
+		    "atol, dt_out > 0 expected", name);
+	return RQ_OK;
+}
+
+int
+mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
+    const char *name, const char *const *sets, int nset, rq_err *e)
+{
+	mbd_vehicle *v;
+	vh_tab *t;
+	char sec[32] = "", line[4096], where[600], key[128];
+	size_t pos = 0;
+	int lineno = 0, rc = RQ_OK, k;
+
+	*out = NULL;
+	v = calloc(1, sizeof *v);
+	t = calloc(1, sizeof *t);
+	if (!v || !t || !(v->name = malloc(strlen(name) + 1))) {
+		free(t);
+		mbd_vehicle_free(v);
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
+	}
+	strcpy(v->name, name);
+	v->crc = crc32(crc32(0L, Z_NULL, 0), (const Bytef *)text, (uInt)len);
+	axle_defaults(&v->ax[0]);
+	axle_defaults(&v->ax[1]);
+	v->settle = 2;
+	v->rtol = 1e-4;
+	v->atol = 1e-6;
+	v->dt_out = 1e-3;
+	v->max_order = 5;
+	all_params(t, v);
+	while (pos < len && rc == RQ_OK) {
+		size_t n = 0;
+		char *p, *q, *eq;
+		lineno++;
+		while (pos < len && text[pos] != '\n') {
+			if (n + 1 < sizeof line)
+				line[n++] = text[pos];
+			pos++;
+		}
+		pos++;
+		line[n] = '\0';
+		snprintf(where, sizeof where, "%s:%d", name, lineno);
+		/* comments: a line from # or ;, the rest of a line from " #" */
+		for (p = line; *p == ' ' || *p == '\t' || *p == '\r'; p++)
+			;
+		if (*p == '#' || *p == ';' || !*p)
+			continue;
+		for (q = p; *q; q++)
+			if (*q == '#' && (q[-1] == ' ' || q[-1] == '\t')) {
+				*q = '\0';
+				break;
+			}
+		for (q = p + strlen(p); q > p && (q[-1] == ' ' || q[-1] == '\t' ||
+		    q[-1] == '\r'); q--)
+			*--q = '\0', q++;
+		if (*p == '[') {
+			char *c = strchr(p, ']');
+			if (!c || c[1] || c - p - 1 <= 0 || c - p - 1 >= (long)sizeof sec) {
+				rc = rq_err_set(e, RQ_EDATA, "%s: malformed section "
+				    "header", where);
+				break;
+			}
+			memcpy(sec, p + 1, (size_t)(c - p - 1));
+			sec[c - p - 1] = '\0';
+			if (strcmp(sec, "chassis") && strcmp(sec, "steering") &&
+			    strcmp(sec, "driver") && strcmp(sec, "run") &&
+			    strcmp(sec, "solver") && strcmp(sec, "front") &&
+			    strcmp(sec, "rear") && strcmp(sec, "tire") &&
+			    strcmp(sec, "vehicle")) {
+				rc = rq_err_set(e, RQ_EDATA, "%s: unknown section [%s]",
+				    where, sec);
+				break;
+			}
+			continue;
+		}
+		if (!(eq = strchr(p, '='))) {
+			rc = rq_err_set(e, RQ_EDATA, "%s: 'key = value' expected",
+			    where);
+			break;
+		}
+		*eq = '\0';
+		for (q = eq; q > p && (q[-1] == ' ' || q[-1] == '\t'); q--)
+			q[-1] = '\0';
+		for (q = eq + 1; *q == ' ' || *q == '\t'; q++)
+			;
+		if (!*sec) {
+			rc = rq_err_set(e, RQ_EDATA, "%s: key '%s' before any section",
+			    where, p);
+			break;
+		}
+		if (!strcmp(sec, "vehicle"))
+			continue;    /* free text: name, source */
+		snprintf(key, sizeof key, "%s.%s", sec, p);
+		rc = set_param(v, t, key, q, where, e);
+	}
+	for (k = 0; k < nset && rc == RQ_OK; k++) {
+		const char *eq = strchr(sets[k], '=');
+		size_t kl;
+		if (!eq || eq == sets[k] || (kl = (size_t)(eq - sets[k])) >=
+		    sizeof key) {
+			rc = rq_err_set(e, RQ_EDATA, "--set '%s': key=value expected",
+			    sets[k]);
+			break;
+		}
+		memcpy(key, sets[k], kl);
+		key[kl] = '\0';
+		snprintf(where, sizeof where, "--set %s", key);
+		rc = set_param(v, t, key, eq + 1, where, e);
+	}
+	if (rc == RQ_OK)
+		rc = check_vehicle(v, t, name, e);
+	free(t);
+	if (rc != RQ_OK) {
+		mbd_vehicle_free(v);
+		return rc;
+	}
+	*out = v;
+	return RQ_OK;
+}
+
+int
+mbd_vehicle_read(mbd_vehicle **out, const char *path,
+    const char *const *sets, int nset, rq_err *e)
+{
+	FILE *fp = fopen(path, "rb");
+	char *buf = NULL;
+	size_t len = 0, cap = 0, n;
+	int rc;
+
+	*out = NULL;
+	if (!fp)
+		return rq_err_set(e, RQ_EIO, "%s: cannot open: %s", path,
+		    strerror(errno));
+	for (;;) {
+		if (len + 65536 > cap) {
+			char *nb = realloc(buf, cap = 2 * cap + 65536);
+			if (!nb) {
+				free(buf);
+				fclose(fp);
+				return rq_err_set(e, RQ_ENOMEM, "out of memory");
+			}
+			buf = nb;
+		}
+		n = fread(buf + len, 1, cap - len, fp);
+		len += n;
+		if (n == 0)
+			break;
+	}
+	if (ferror(fp)) {
+		free(buf);
+		fclose(fp);
+		return rq_err_set(e, RQ_EIO, "%s: read error", path);
+	}
+	fclose(fp);
+	rc = mbd_vehicle_parse(out, buf, len, path, sets, nset, e);
+	free(buf);
+	return rc;
+}
+
+void
+mbd_vehicle_free(mbd_vehicle *v)
+{
+	if (!v)
+		return;
+	free(v->name);
+	free(v);
+}
+
+double
+mbd_vehicle_settle(const mbd_vehicle *v)
+{
+	return v->settle;
+}
+
+void
+mbd_vehicle_solver(const mbd_vehicle *v, mbd_opts *o)
+{
+	o->rtol = v->rtol;
+	o->atol = v->atol;
+	o->dt_out = v->dt_out;
+	o->h_max = v->h_max;
+	o->max_order = v->max_order;
+}
+
+double
+mbd_vehicle_mass(const mbd_vehicle *v)
+{
+	double m = v->m_chassis + v->m_rack;
+	int a;
+
+	for (a = 0; a < 2; a++) {
+		const vh_axle *x = &v->ax[a];
+		m += 2 * (x->m_spindle + x->m_upright + x->m_uca + x->m_lca +
+		    x->m_wheel + x->m_belt);
+	}
+	return m;
+}
+
+/* ---- user elements --------------------------------------------------------- */
+
+static const char *const tire_out_names[] = { "fx", "fy", "fz", "kappa",
+	"alpha", "defl", "heff", "contact", "cpx", "cpy" };
+#define VH_NTOUT 10
+
+static int
+tire_fn(void *ctx, double t, const mbd_ubody *b, const double *s, double *F,
+    double *sdot, double *out)
+{
+	const vh_tirectx *c = ctx;
+	tire_in in;
+	tire_out o;
+	int rc;
+
+	(void)t;
+	v3_copy(in.c, b[0].r);
+	memcpy(in.A, b[0].A, sizeof in.A);
+	v3_copy(in.v, b[0].v);
+	v3_copy(in.w, b[0].w);
+	rc = tire_eval(c->p, c->rd, &in, s, &o, sdot);
+	v3_copy(F, o.F);
+	v3_copy(F + 3, o.M);
+	if (out) {
+		out[0] = o.fx;
+		out[1] = o.fy;
+		out[2] = o.fz;
+		out[3] = o.kappa;
+		out[4] = o.alpha;
+		out[5] = o.defl;
+		out[6] = o.h_eff;
+		out[7] = o.contact;
+		out[8] = o.cp[0];
+		out[9] = o.cp[1];
+	}
+	return rc;
+}
+
+/* Wheel travel: the wheel centre's height in the chassis frame above its
+ * design height (bump positive). */
+static int
+corner_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
+    double *F, double *sdot, double *out)
+{
+	const vh_corner *c = ctx;
+	double d[3], l[3];
+
+	(void)t;
+	(void)s;
+	(void)F;
+	(void)sdot;
+	if (out) {
+		v3_sub(d, b[1].r, b[0].r);
+		m3t_mul_v(l, b[0].A, d);
+		out[0] = l[2] - c->c0[2];
+	}
+	return 0;
+}
+
+/* bodies: chassis, 4 wheels, 4 uprights; s[0] the speed error integral */
+static int
+drive_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
+    double *F, double *sdot, double *out)
+{
+	const vh_driver *d = ctx;
+	double vx, T, ax[3];
+	int k, i;
+
+	(void)t;
+	vx = b[0].A[0] * b[0].v[0] + b[0].A[3] * b[0].v[1] + b[0].A[6] * b[0].v[2];
+	sdot[0] = d->speed - vx;
+	T = d->kp * (d->speed - vx) + d->ki * s[0];
+	if (T > d->tmax)
+		T = d->tmax;
+	if (T < -d->tmax)
+		T = -d->tmax;
+	for (k = 0; k < 4; k++) {
+		/* the wheel's spin axis (body y) */
+		for (i = 0; i < 3; i++)
+			ax[i] = b[1 + k].A[3 * i + 1];
+		v3_axpy(F + 6 * (1 + k) + 3, 0.25 * T, ax);
+		v3_axpy(F + 6 * (5 + k) + 3, -0.25 * T, ax);
+	}
+	if (out) {
+		out[0] = T;
+		out[1] = d->speed - vx;
+	}
+	return 0;
+}
+
+/* bodies: chassis, rack */
+static int
+steer_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
+    double *F, double *sdot, double *out)
+{
+	const vh_driver *d = ctx;
+	double ay[3], d0[3], rel[3], wxr[3], u, ud, cmd, psi, f, P[3];
+	int i;
+
+	(void)t;
+	(void)s;
+	(void)sdot;
+	for (i = 0; i < 3; i++)
+		ay[i] = b[0].A[3 * i + 1];
+	m3_mul_v(d0, b[0].A, d->rack0);
+	v3_sub(rel, b[1].r, b[0].r);
+	u = v3_dot(rel, ay) - d->rack0[1];
+	v3_sub(P, b[1].v, b[0].v);
+	v3_cross(wxr, b[0].w, ay);
+	ud = v3_dot(P, ay) + v3_dot(rel, wxr);
+	psi = atan2(b[0].A[3], b[0].A[0]);
+	cmd = d->ky * (b[0].r[1] - d->lateral) + d->kpsi * psi;
+	if (cmd > d->travel)
+		cmd = d->travel;
+	if (cmd < -d->travel)
+		cmd = -d->travel;
+	f = -d->servo_k * (u - cmd) - d->servo_c * ud;
+	/* on the rack along the chassis y axis, the reaction on the chassis
+	 * at the rack's centre */
+	v3_axpy(F + 6, f, ay);
+	v3_axpy(F, -f, ay);
+	{
+		double m[3], fv[3];
+		v3_scale(fv, -f, ay);
+		v3_cross(m, rel, fv);
+		v3_add(F + 3, F + 3, m);
+	}
+	if (out) {
+		out[0] = f;
+		out[1] = u;
+		out[2] = cmd;
+	}
+	(void)d0;
+	return 0;
+}
+
+/* ---- the model text --------------------------------------------------------- */
+
+static const char *const cname[4] = { "fl", "fr", "rl", "rr" };
+
+typedef struct vh_w {
+	FILE *fp;
+	double C[3];   /* chassis frame origin in ground */
+	double V;
+} vh_w;
+
+/* a point of axle a, side s (+1 left, -1 right), in the chassis frame */
+static void
+apt(const vh_axle *a, const double *p, int side, double *o)
+{
+	o[0] = a->loc[0] + p[0];
+	o[1] = a->loc[1] + side * p[1];
+	o[2] = a->loc[2] + p[2];
+}
+
+static void
+w_body(vh_w *w, const char *name, double m, const double *J, int nJ,
+    const double *cm, double wy)
+{
+	fprintf(w->fp, "[body %s]\nmass = %.17g\ninertia = %.17g %.17g %.17g",
+	    name, m, J[0], J[1], J[2]);
+	if (nJ == 6)
+		fprintf(w->fp, " %.17g %.17g %.17g", J[3], J[4], J[5]);
+	fprintf(w->fp, "\nposition = %.17g %.17g %.17g\nvelocity = %.17g 0 0\n",
+	    w->C[0] + cm[0], w->C[1] + cm[1], w->C[2] + cm[2], w->V);
+	if (wy != 0)
+		fprintf(w->fp, "angular_velocity = 0 %.17g 0\n", wy);
+}
+
+/* marker at chassis-frame point P on a body whose CoM is at cm */
+static void
+w_marker(vh_w *w, const char *name, const double *P, const double *cm,
+    const char *orient)
+{
+	fprintf(w->fp, "marker.%s = %.17g %.17g %.17g%s%s\n", name, P[0] - cm[0],
+	    P[1] - cm[1], P[2] - cm[2], orient ? " " : "", orient ? orient : "");
+}
+
+/* "zx" orientation with x along the unit pivot axis from b to f */
+static void
+pivot_orient(char *buf, size_t n, const double *f, const double *b)
+{
+	double a[3], z[3] = { 0, 0, 1 }, l;
+
+	v3_sub(a, f, b);
+	l = v3_norm(a);
+	v3_scale(a, 1 / l, a);
+	v3_axpy(z, -a[2], a);
+	l = v3_norm(z);
+	v3_scale(z, 1 / l, z);
+	snprintf(buf, n, "zx %.17g %.17g %.17g %.17g %.17g %.17g", z[0], z[1],
+	    z[2], a[0], a[1], a[2]);
+}
+
+/* The spring's force-deflection curve (tension against l - l0): the
+ * table times the scale plus linear stops beyond min/max length. */
+static void
+w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
+{
+	double x[VH_MAXTAB + 4], lo = a->spring_min - a->spring_l0,
+	    hi = a->spring_max - a->spring_l0;
+	int n = 0, i, j;
+
+	x[n++] = a->spring_x[0] - 1;
+	for (i = 0; i < a->spring_n; i++)
+		x[n++] = a->spring_x[i];
+	x[n++] = lo;
+	x[n++] = hi;
+	x[n++] = a->spring_x[a->spring_n - 1] + 1;
+	/* sort, unique */
+	for (i = 1; i < n; i++)
+		for (j = i; j > 0 && x[j] < x[j - 1]; j--) {
+			double tt = x[j];
+			x[j] = x[j - 1];
+			x[j - 1] = tt;
+		}
+	for (i = j = 0; i < n; i++)
+		if (j == 0 || x[i] > x[j - 1])
+			x[j++] = x[i];
+	n = j;
+	fprintf(w->fp, "[curve %s]\nx =", name);
+	for (i = 0; i < n; i++)
+		fprintf(w->fp, " %.17g", x[i]);
+	fprintf(w->fp, "\ny =");
+	for (i = 0; i < n; i++) {
+		double f, xi = x[i];
+		int m = a->spring_n, k;
+		/* the table, linear inside, end slopes outside */
+		if (xi <= a->spring_x[0])
+			k = 0;
+		else if (xi >= a->spring_x[m - 1])
+			k = m - 2;
+		else
+			for (k = 0; k < m - 2 && xi > a->spring_x[k + 1]; k++)
+				;
+		f = a->spring_f[k] + (a->spring_f[k + 1] - a->spring_f[k]) *
+		    (xi - a->spring_x[k]) / (a->spring_x[k + 1] - a->spring_x[k]);
+		f *= a->spring_scale;
+		if (xi < lo)
+			f -= a->stop_k * (lo - xi);
+		if (xi > hi)
+			f += a->stop_k * (xi - hi);
+		fprintf(w->fp, " %.17g", f);
+	}
+	fprintf(w->fp, "\n");
+}
+
+static void
+w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
+{
+	const vh_axle *a = &v->ax[c / 2];
+	int side = (c % 2) ? -1 : 1;
+	const char *n = cname[c], *an = c < 2 ? "front" : "rear";
+	double P[3], Q[3], ucm[3], lcm[3], upc[3], wc[3], zero[3] = { 0, 0, 0 };
+	double Jw[3], r0 = a->tire.r0;
+	char bn[64], mk[64], o1[256], o2[256], tmp[64];
+	int k;
+	static const char *const arm[2] = { "uca", "lca" };
+	static const char *const end[2] = { "front", "rear" };
+
+	apt(a, a->uca_cm, side, ucm);
+	apt(a, a->lca_cm, side, lcm);
+	apt(a, a->upright, side, upc);
+	apt(a, a->spindle, side, wc);
+	/* chassis markers (appended to the chassis body by the caller's
+	 * order: written here as a separate [body] is impossible, so the
+	 * chassis markers are written in w_chassis_markers) */
+	(void)cg;
+	/* UCA */
+	snprintf(bn, sizeof bn, "%s_uca", n);
+	w_body(w, bn, a->m_uca, a->J_uca, 3, ucm, 0);
+	for (k = 0; k < 2; k++) {
+		double f[3], b[3];
+		const double *ar = k ? a->lca_f : a->uca_f, *br = k ? a->lca_b :
+		    a->uca_b;
+		(void)o2;
+		apt(a, ar, side, f);
+		apt(a, br, side, b);
+		pivot_orient(o1, sizeof o1, f, b);
+		if (k == 1) {
+			snprintf(bn, sizeof bn, "%s_lca", n);
+			w_body(w, bn, a->m_lca, a->J_lca, 3, lcm, 0);
+		}
+		w_marker(w, "front", f, k ? lcm : ucm, o1);
+		w_marker(w, "rear", b, k ? lcm : ucm, o1);
+		apt(a, k ? a->lca_u : a->uca_u, side, P);
+		w_marker(w, "upright", P, k ? lcm : ucm, NULL);
+		if (k == 1) {
+			apt(a, a->spring_a, side, P);
+			w_marker(w, "spring", P, lcm, NULL);
+			apt(a, a->shock_a, side, P);
+			w_marker(w, "shock", P, lcm, NULL);
+		}
+	}
+	/* upright */
+	snprintf(bn, sizeof bn, "%s_upright", n);
+	w_body(w, bn, a->m_upright, a->J_upright, 3, upc, 0);
+	apt(a, a->uca_u, side, P);
+	w_marker(w, "uca", P, upc, NULL);
+	apt(a, a->lca_u, side, P);
+	w_marker(w, "lca", P, upc, NULL);
+	w_marker(w, "spindle", wc, upc, "xdeg -90");
+	apt(a, a->tierod_u, side, P);
+	w_marker(w, "tierod", P, upc, NULL);
+	/* wheel = spindle + wheel, on the revolute joint */
+	snprintf(bn, sizeof bn, "%s_wheel", n);
+	for (k = 0; k < 3; k++)
+		Jw[k] = a->J_spindle[k] + a->J_wheel[k];
+	w_body(w, bn, a->m_spindle + a->m_wheel, Jw, 3, wc, w->V / r0);
+	w_marker(w, "spindle", wc, wc, "xdeg -90");
+	w_marker(w, "centre", wc, wc, NULL);
+	/* belt ring */
+	snprintf(bn, sizeof bn, "%s_belt", n);
+	w_body(w, bn, a->m_belt, a->J_belt, 3, wc, w->V / r0);
+	w_marker(w, "centre", wc, wc, NULL);
+	/* joints */
+	fprintf(w->fp, "[joint %s_uca_ball]\ntype = spherical\ni = %s_upright.uca\n"
+	    "j = %s_uca.upright\n", n, n, n);
+	fprintf(w->fp, "[joint %s_lca_ball]\ntype = spherical\ni = %s_upright.lca\n"
+	    "j = %s_lca.upright\n", n, n, n);
+	fprintf(w->fp, "[joint %s_spindle]\ntype = revolute\ni = %s_upright.spindle\n"
+	    "j = %s_wheel.spindle\n", n, n, n);
+	if (c < 2)
+		fprintf(w->fp, "[joint %s_tierod]\ntype = distance\ni = %s_upright.tierod\n"
+		    "j = rack.%s\n", n, n, side > 0 ? "left" : "right");
+	else
+		fprintf(w->fp, "[joint %s_tierod]\ntype = distance\ni = %s_upright.tierod\n"
+		    "j = chassis.%s_tierod\n", n, n, n);
+	/* bushings: i on the chassis, j on the arm, reported in chassis axes */
+	for (k = 0; k < 4; k++) {
+		snprintf(tmp, sizeof tmp, "%s_%s_%s", n, arm[k / 2], end[k % 2]);
+		fprintf(w->fp, "[force %s]\ntype = bushing\ni = chassis.%s\n"
+		    "j = %s_%s.%s\nreport = chassis.%s_r\n"
+		    "stiffness = %.17g %.17g %.17g 0 %.17g %.17g\n"
+		    "damping = %.17g %.17g %.17g 0 %.17g %.17g\n", tmp, tmp, n,
+		    arm[k / 2], end[k % 2], tmp, a->bk, a->bk, a->bk, a->bkr, a->bkr,
+		    a->bc, a->bc, a->bc, a->bcr, a->bcr);
+	}
+	fprintf(w->fp, "[force %s_spring]\ntype = spring\ni = chassis.%s_spring\n"
+	    "j = %s_lca.spring\nforce_deflection = curve %s_spring_k\n"
+	    "length = %.17g\n", n, n, n, an, a->spring_l0);
+	fprintf(w->fp, "[force %s_shock]\ntype = spring\ni = chassis.%s_shock\n"
+	    "j = %s_lca.shock\nstiffness = 0\nforce_velocity = curve %s_shock_c\n",
+	    n, n, n, an);
+	fprintf(w->fp, "[force %s_ring]\ntype = bushing\ni = %s_belt.centre\n"
+	    "j = %s_wheel.centre\nstiffness = %.17g %.17g %.17g %.17g %.17g %.17g\n"
+	    "damping = %.17g %.17g %.17g %.17g %.17g %.17g\n", n, n, n,
+	    a->belt_k[0], a->belt_k[1], a->belt_k[2], a->belt_kr[0],
+	    a->belt_kr[1], a->belt_kr[2], a->belt_c[0], a->belt_c[1],
+	    a->belt_c[2], a->belt_cr[0], a->belt_cr[1], a->belt_cr[2]);
+	(void)Q;
+	(void)zero;
+	(void)mk;
+}
+
+/* the chassis body with every marker of the corners and the rack mount */
+static void
+w_chassis(vh_w *w, mbd_vehicle *v, const double *cg)
+{
+	char o1[256], nm[64];
+	double P[3], f[3], b[3];
+	int c, k;
+	static const char *const arm[2] = { "uca", "lca" };
+
+	w_body(w, "chassis", v->m_chassis, v->J_chassis, 6, cg, 0);
+	for (c = 0; c < 4; c++) {
+		const vh_axle *a = &v->ax[c / 2];
+		int side = (c % 2) ? -1 : 1;
+		for (k = 0; k < 2; k++) {
+			apt(a, k ? a->lca_f : a->uca_f, side, f);
+			apt(a, k ? a->lca_b : a->uca_b, side, b);
+			pivot_orient(o1, sizeof o1, f, b);
+			snprintf(nm, sizeof nm, "%s_%s_front", cname[c], arm[k]);
+			w_marker(w, nm, f, cg, o1);
+			snprintf(nm, sizeof nm, "%s_%s_front_r", cname[c], arm[k]);
+			w_marker(w, nm, f, cg, NULL);
+			snprintf(nm, sizeof nm, "%s_%s_rear", cname[c], arm[k]);
+			w_marker(w, nm, b, cg, o1);
+			snprintf(nm, sizeof nm, "%s_%s_rear_r", cname[c], arm[k]);
+			w_marker(w, nm, b, cg, NULL);
+		}
+		apt(a, a->spring_c, side, P);
+		snprintf(nm, sizeof nm, "%s_spring", cname[c]);
+		w_marker(w, nm, P, cg, NULL);
+		apt(a, a->shock_c, side, P);
+		snprintf(nm, sizeof nm, "%s_shock", cname[c]);
+		w_marker(w, nm, P, cg, NULL);
+		if (c >= 2) {
+			apt(a, a->tierod_c, side, P);
+			snprintf(nm, sizeof nm, "%s_tierod", cname[c]);
+			w_marker(w, nm, P, cg, NULL);
+		}
+	}
+}
+
+struct membuf {
+	char *p;
+	size_t n;
+};
+
+static int
+build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
+    struct membuf *mb)
+{
+	vh_w w;
+	double cg[3], rk[3], P[3], defl;
+	const vh_axle *f = &v->ax[0];
+	int a;
+
+	w.fp = open_memstream(&mb->p, &mb->n);
+	if (!w.fp)
+		return -1;
+	w.V = r->speed;
+	/* chassis frame: the front axle at x = start - V settle, the design
+	 * wheel centres at the loaded radius above the road */
+	defl = mbd_vehicle_mass(v) * VH_G / 4 / f->tire.cz;
+	w.C[0] = r->start - f->loc[0] - r->speed * v->settle;
+	w.C[1] = r->lateral;
+	w.C[2] = zroad + f->tire.r0 - defl - (f->loc[2] + f->spindle[2]);
+	v3_copy(cg, v->cg);
+	fprintf(w.fp, "[model]\ntitle = vehicle %s\ngravity = 0 0 -%.17g\n",
+	    v->name, VH_G);
+	for (a = 0; a < 2; a++) {
+		const vh_axle *x = &v->ax[a];
+		char nm[32];
+		snprintf(nm, sizeof nm, "%s_spring_k", a ? "rear" : "front");
+		w_spring_curve(&w, nm, x);
+		/* the shock: tension = rate * l' (compression rate for l' < 0) */
+		fprintf(w.fp, "[curve %s_shock_c]\nx = -1 0 1\ny = %.17g 0 %.17g\n",
+		    a ? "rear" : "front", -x->shock_comp * x->shock_scale,
+		    x->shock_reb * x->shock_scale);
+	}
+	w_chassis(&w, v, cg);
+	/* the rack's inner tie-rod points: the front tierod.chassis points */
+	apt(f, f->tierod_c, 1, P);
+	rk[0] = P[0];
+	rk[1] = 0;
+	rk[2] = P[2];
+	w_marker(&w, "rack_mount", rk, cg, "xdeg -90");
+	for (a = 0; a < 3; a++)
+		v->drv.rack0[a] = rk[a] - cg[a];
+	w_body(&w, "rack", v->m_rack, v->J_rack, 3, rk, 0);
+	w_marker(&w, "mount", rk, rk, "xdeg -90");
+	w_marker(&w, "left", P, rk, NULL);
+	P[1] = -P[1];
+	w_marker(&w, "right", P, rk, NULL);
+	fprintf(w.fp, "[joint rack_slide]\ntype = prismatic\ni = chassis.rack_mount\n"
+	    "j = rack.mount\n");
+	for (a = 0; a < 4; a++) {
+		const vh_axle *x = &v->ax[a / 2];
+		apt(x, x->spindle, a % 2 ? -1 : 1, v->corner[a].c0);
+		v3_sub(v->corner[a].c0, v->corner[a].c0, cg);
+		w_corner(&w, v, a, cg);
+	}
+	if (fclose(w.fp) != 0)
+		return -1;
+	return 0;
+}
+
+static int
+alias(mbd_system *s, const char *a, const char *t, rq_err *e)
+{
+	return mbd_system_alias(s, a, t, e);
+}
+
+int
+mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
+    mbd_system **out, rq_err *e)
+{
+	struct membuf mb = { NULL, 0 };
+	mbd_system *s = NULL;
+	double zr = 0, dx, dy, mu;
+	int c, k, rc;
+	char a1[64], a2[64];
+	static const char *const cgc[] = { "x", "y", "z", "vx", "vy", "vz",
+		"ax", "ay", "az" };
+	static const char *const angc[] = { "roll", "pitch", "yaw" };
+	static const char *const bc[] = { "fx", "fy", "fz" };
+	static const char *const part[4] = { "lca_front", "lca_rear",
+		"uca_front", "uca_rear" };
+
+	*out = NULL;
+	if (!(r->speed >= 0))
+		return rq_err_set(e, RQ_EARG, "the speed must be >= 0");
+	for (k = 0; k < 2; k++)
+		if (r->contact >= 0)
+			v->ax[k].tire.contact = r->contact;
+	/* the road height at the start (the front axle's centre line) */
+	road_eval(rd, r->start - v->ax[0].loc[0] + v->ax[0].loc[0] -
+	    r->speed * v->settle, r->lateral, &zr, &dx, &dy, &mu);
+	if (build_text(v, r, zr, &mb) != 0) {
+		free(mb.p);
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
+	}
+	rc = mbd_model_parse(&s, mb.p, mb.n, v->name, NULL, e);
+	free(mb.p);
+	if (rc != RQ_OK)
+		return rc;
+	v->drv.speed = r->speed;
+	v->drv.lateral = r->lateral;
+	for (c = 0; c < 4; c++) {
+		char nm[32], b0[32];
+		const char *bodies[2];
+		const char *tb[1] = { b0 }, *trav[1] = { "travel" };
+		v->tctx[c].p = &v->ax[c / 2].tire;
+		v->tctx[c].rd = rd;
+		snprintf(nm, sizeof nm, "%s_tire", cname[c]);
+		snprintf(b0, sizeof b0, "%s_belt", cname[c]);
+		{
+			double s0[TIRE_NSTATE] = { 0 };
+			if ((rc = mbd_system_add_user(s, nm, tb, 1,
+			    tire_nstate(&v->ax[c / 2].tire), s0, VH_NTOUT,
+			    tire_out_names, tire_fn, &v->tctx[c], e)) != RQ_OK)
+				goto fail;
+		}
+		snprintf(nm, sizeof nm, "%s_corner", cname[c]);
+		snprintf(b0, sizeof b0, "%s_wheel", cname[c]);
+		bodies[0] = "chassis";
+		bodies[1] = b0;
+		if ((rc = mbd_system_add_probe(s, nm, bodies, 2, 1, trav,
+		    corner_fn, &v->corner[c], e)) != RQ_OK)
+			goto fail;
+	}
+	{
+		const char *db[9] = { "chassis", "fl_wheel", "fr_wheel", "rl_wheel",
+			"rr_wheel", "fl_upright", "fr_upright", "rl_upright",
+			"rr_upright" };
+		const char *dout[2] = { "torque", "speed_error" };
+		const char *sb[2] = { "chassis", "rack" };
+		const char *sout[3] = { "force", "travel", "command" };
+		double z0 = 0;
+		if ((rc = mbd_system_add_user(s, "driver", db, 9, 1, &z0, 2, dout,
+		    drive_fn, &v->drv, e)) != RQ_OK)
+			goto fail;
+		if ((rc = mbd_system_add_user(s, "steer", sb, 2, 0, NULL, 3, sout,
+		    steer_fn, &v->drv, e)) != RQ_OK)
+			goto fail;
+	}
+	/* the channels of DESIGN.md */
+	for (k = 0; k < 9; k++) {
+		snprintf(a1, sizeof a1, "cg_%s", cgc[k]);
+		snprintf(a2, sizeof a2, "chassis.%s", cgc[k]);
+		if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+			goto fail;
+	}
+	for (k = 0; k < 3; k++) {
+		snprintf(a2, sizeof a2, "chassis.%s", angc[k]);
+		if ((rc = alias(s, angc[k], a2, e)) != RQ_OK)
+			goto fail;
+	}
+	for (c = 0; c < 4; c++) {
+		int p;
+		for (p = 0; p < 4; p++)
+			for (k = 0; k < 3; k++) {
+				snprintf(a1, sizeof a1, "%s_%s_%s", cname[c], part[p], bc[k]);
+				snprintf(a2, sizeof a2, "%s_%s.%s", cname[c], part[p], bc[k]);
+				if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+					goto fail;
+			}
+		for (p = 0; p < 2; p++) {
+			const char *el = p ? "shock" : "spring";
+			snprintf(a1, sizeof a1, "%s_%s_f", cname[c], el);
+			snprintf(a2, sizeof a2, "%s_%s.f", cname[c], el);
+			if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+				goto fail;
+			snprintf(a1, sizeof a1, "%s_%s_length", cname[c], el);
+			snprintf(a2, sizeof a2, "%s_%s.length", cname[c], el);
+			if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+				goto fail;
+		}
+		for (k = 0; k < VH_NTOUT; k++) {
+			snprintf(a1, sizeof a1, "%s_tire_%s", cname[c], tire_out_names[k]);
+			snprintf(a2, sizeof a2, "%s_tire.%s", cname[c], tire_out_names[k]);
+			if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+				goto fail;
+		}
+		snprintf(a1, sizeof a1, "%s_wheel_travel", cname[c]);
+		snprintf(a2, sizeof a2, "%s_corner.travel", cname[c]);
+		if ((rc = alias(s, a1, a2, e)) != RQ_OK)
+			goto fail;
+	}
+	if ((rc = alias(s, "drive_torque", "driver.torque", e)) != RQ_OK ||
+	    (rc = alias(s, "rack_force", "steer.force", e)) != RQ_OK ||
+	    (rc = alias(s, "rack_travel", "steer.travel", e)) != RQ_OK)
+		goto fail;
+	*out = s;
+	return RQ_OK;
+fail:
+	mbd_system_free(s);
+	return rc;
+}

@@ -1,0 +1,242 @@
+# mbd-run -V: the full vehicle (samples/vehicles/hmmwv.ini) end to end.
+#   - static equilibrium on a flat road: the four tire loads sum to the
+#     weight (0.1 %), left = right (1e-9), the front/rear split is the
+#     moment balance about the contact points (0.1 %);
+#   - a laterally symmetric road gives mirror-identical left/right
+#     channels;
+#   - flat road at constant speed: after the settle the chassis vertical
+#     acceleration and the bushing loads hold still (stated bounds), the
+#     speed is held;
+#   - a half-sine cleat: the enveloping tire's effective height rises over
+#     a length of the order of the contact patch, the point tire's over
+#     the cleat's; the peak load lies in a band around the quasi-static
+#     estimate; the response does not depend on the output step;
+#   - convergence: halving the tolerances changes the LCA bushing loads
+#     by < 1 % RMS, a 100x tighter run by < 1 %;
+#   - failure paths: bad keys (file:line:key), bad --set, bad usage, a bad
+#     road, no partial -o file.
+. "$RQ_TOP/tests/cli/lib.sh"
+V=$TOP/samples/vehicles/hmmwv.ini
+command -v python3 > /dev/null || { skip "python3 not installed"; finish; }
+
+# py SCRIPT: runs python (standard library only) with a CSV reader
+# rd(FILE) -> dict of columns (class A: elementwise arithmetic, max, ptp)
+# and meta(FILE, KEY); prints what the script prints
+cat > h.py <<'PY'
+import sys, math
+class A(list):
+    def _op(s, o, f):
+        return A(f(a, b) for a, b in zip(s, o if isinstance(o, list) else [o] * len(s)))
+    def __sub__(s, o): return s._op(o, lambda a, b: a - b)
+    def __add__(s, o): return s._op(o, lambda a, b: a + b)
+    def __rmul__(s, o): return s._op(o, lambda a, b: a * b)
+    def __gt__(s, o): return s._op(o, lambda a, b: a > b)
+    def __abs__(s): return A(abs(a) for a in s)
+    def __getitem__(s, i):
+        if isinstance(i, slice): return A(list.__getitem__(s, i))
+        if isinstance(i, list): return A(a for a, m in zip(s, i) if m)
+        return list.__getitem__(s, i)
+    def max(s): return max(s)
+    def min(s): return min(s)
+def ptp(a): return max(a) - min(a)
+def rms(a): return math.sqrt(sum(x * x for x in a) / len(a))
+def rd(f):
+    rows = [l for l in open(f) if not l.startswith('#')]
+    h = rows[0].strip().split(',')
+    a = [[float(x) for x in l.split(',')] for l in rows[1:]]
+    return {k: A(r[i] for r in a) for i, k in enumerate(h)}
+def meta(f, k):
+    for l in open(f):
+        if l.startswith('# ' + k + ' = '):
+            return l.split(' = ', 1)[1].strip()
+PY
+py() { python3 -c "exec(open('h.py').read()); $1"; }
+
+BODIES=chassis.x,rack.x
+for c in fl fr rl rr; do
+	for b in uca lca upright wheel belt; do BODIES=$BODIES,${c}_$b.x; done
+done
+
+# --- static equilibrium on a flat road -----------------------------------
+mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
+    -c "*_tire_fz,*_tire_cpx,$BODIES" -o st.csv
+r=$(py "
+d = rd('st.csv'); m = float(meta('st.csv', 'total_mass')); W = m * 9.81
+fz = [d[c + '_tire_fz'][-1] for c in ('fl', 'fr', 'rl', 'rr')]
+print('%.3g' % abs(sum(fz) / W - 1))")
+check "static: the four tire loads sum to the weight within 0.1 % ($r)" \
+    py "exit(0 if $r < 1e-3 else 1)"
+r=$(py "
+d = rd('st.csv')
+print('%.3g' % max(abs(d['fl_tire_fz'][-1] / d['fr_tire_fz'][-1] - 1),
+                   abs(d['rl_tire_fz'][-1] / d['rr_tire_fz'][-1] - 1)))")
+check "static: left and right loads equal to 1e-9 ($r)" py "exit(0 if $r < 1e-9 else 1)"
+# moment balance about the rear contact line: F_front (x_f - x_r) = W (x_G - x_r)
+r=$(py "
+d = rd('st.csv'); m = float(meta('st.csv', 'total_mass')); W = m * 9.81
+masses = {}
+for l in open('$V'):
+    pass
+Ff = d['fl_tire_fz'][-1] + d['fr_tire_fz'][-1]
+Fr = d['rl_tire_fz'][-1] + d['rr_tire_fz'][-1]
+xf = 0.5 * (d['fl_tire_cpx'][-1] + d['fr_tire_cpx'][-1])
+xr = 0.5 * (d['rl_tire_cpx'][-1] + d['rr_tire_cpx'][-1])
+# the CG from the loads' own balance must match the mass-weighted body
+# positions: the engine's body masses are in the metadata-free way the
+# vehicle file gives them, so take them from the file
+import re
+txt = open('$V').read()
+def val(sec, key):
+    s = txt.split('[' + sec + ']')[1].split('\n[')[0]
+    return float(re.search('^' + re.escape(key) + r' = (\S+)', s, re.M).group(1))
+mass = {'chassis': val('chassis', 'mass'), 'rack': val('steering', 'rack.mass')}
+for c in ('fl', 'fr', 'rl', 'rr'):
+    ax = 'front' if c[0] == 'f' else 'rear'
+    mass[c + '_uca'] = val(ax, 'uca.mass'); mass[c + '_lca'] = val(ax, 'lca.mass')
+    mass[c + '_upright'] = val(ax, 'upright.mass')
+    mass[c + '_wheel'] = val(ax, 'spindle.mass') + val(ax, 'wheel.mass')
+    mass[c + '_belt'] = val(ax, 'belt.mass')
+M = sum(mass.values())
+xG = sum(mass[b] * d[b + '.x'][-1] for b in mass) / M
+print('%.3g %.3g' % (abs(Ff * (xf - xr) / (M * 9.81 * (xG - xr)) - 1), abs(M / m - 1)))")
+check "static: front/rear split = moment balance about the contacts within 0.1 % ($r)" \
+    py "exit(0 if ${r% *} < 1e-3 and ${r#* } < 1e-12 else 1)"
+
+# --- flat road, constant speed ------------------------------------------
+mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 \
+    -c 'cg_vx,cg_az,cg_y,yaw,fl_lca_front_fz,rl_lca_rear_fz,fl_tire_fz' -o fl.csv
+r=$(py "
+d = rd('fl.csv')
+print('%.3g %.3g %.3g %.3g' % (abs(d['cg_az']).max(),
+    max(ptp(d['fl_lca_front_fz']), ptp(d['rl_lca_rear_fz'])),
+    abs(d['cg_vx'] - 10).max(), abs(d['cg_y']).max()))")
+set -- $r
+check "flat road, 10 m/s: |cg_az| < 0.05 m/s^2 after the settle ($1)" py "exit(0 if $1 < 0.05 else 1)"
+check "flat road, 10 m/s: LCA bushing loads vary by < 20 N ($2)" py "exit(0 if $2 < 20 else 1)"
+check "flat road: the speed is held within 0.1 m/s ($3)" py "exit(0 if $3 < 0.1 else 1)"
+check "flat road: the path is held within 1 mm ($4)" py "exit(0 if $4 < 1e-3 else 1)"
+
+# --- roads made here: x,y,z CSV grids through road-to-rgr ------------------
+# a laterally symmetric road: bumps and a cross-slope pattern even in y
+py "
+import struct
+f32 = lambda v: struct.unpack('f', struct.pack('f', v))[0]
+x = [-2 + 0.02 * i for i in range(901)]; y = [-1.5 + 0.05 * j for j in range(61)]
+with open('sym.csv', 'w') as f:
+    f.write('x,y,z\n')
+    for xi in x:
+        for yi in y:
+            z = 0.02 * math.sin(2 * math.pi * xi / 1.7) * math.cos(2 * math.pi * yi / 2.2) + 0.01 * math.sin(2 * math.pi * xi / 0.6 + 1) * (yi * yi)
+            f.write('%r,%r,%r\n' % (xi, yi, f32(z)))
+"
+road-to-rgr -o sym.rgrd sym.csv
+mbd-run -V "$V" -r sym.rgrd --start 0 -t 1 --dt-out 0.01 -o sym.out.csv \
+    --set run.settle=1 \
+    -c '*_lca_*_f?,*_uca_*_f?,*_spring_*,*_shock_*,*_tire_*,*_wheel_travel,cg_y,roll,yaw'
+r=$(py "
+d = rd('sym.out.csv')
+worst = 0; n = 0
+for k in d:
+    for a, b in (('fl_', 'fr_'), ('rl_', 'rr_')):
+        if not k.startswith(a):
+            continue
+        q = b + k[3:]
+        # lateral components change sign in the mirror
+        lat = k.endswith(('_fy', '_cpy', '_tire_alpha'))
+        s = -1 if lat else 1
+        if k.endswith('_contact'):
+            continue
+        scale = max(abs(d[k]).max(), abs(d[q]).max(), 1e-9)
+        worst = max(worst, abs(d[k] - s * d[q]).max() / scale); n += 1
+print('%.3g %d %.3g' % (worst, n, max(abs(d['cg_y']).max(), abs(d['roll']).max())))")
+set -- $r
+check "symmetric road: $2 left/right channel pairs mirror-identical (worst relative $1)" \
+    py "exit(0 if $1 < 1e-6 and $2 == 52 else 1)"
+check "symmetric road: no lateral motion or roll ($3)" py "exit(0 if $3 < 1e-9 else 1)"
+
+# a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
+py "
+import struct
+f32 = lambda v: struct.unpack('f', struct.pack('f', v))[0]
+x = [-2 + 0.01 * i for i in range(1601)]; y = [-1.5 + 0.1 * j for j in range(31)]
+with open('cleat.csv', 'w') as f:
+    f.write('x,y,z\n')
+    for xi in x:
+        z = 0.05 * math.sin(math.pi * (xi - 9.9) / 0.2) if 9.9 < xi < 10.1 else 0.0
+        for yi in y:
+            f.write('%r,%r,%r\n' % (xi, yi, f32(z)))
+"
+road-to-rgr -o cleat.rgrd cleat.csv
+for tire in enveloping point; do
+	mbd-run -V "$V" -r cleat.rgrd --start 9 --speed 5 -t 0.45 --dt-out 0.001 \
+	    --set tire.contact=$tire -c 'fl_wheel.x,fl_tire_heff,fl_tire_fz' \
+	    -o cleat-$tire.csv
+done
+r=$(py "
+def extent(f):
+    d = rd(f); on = d['fl_tire_heff'] > 0.005
+    x = d['fl_wheel.x'][on]
+    return x.max() - x.min(), d['fl_tire_fz'].max(), d['fl_tire_fz'][0], d['fl_tire_heff'].max()
+e, fe, f0, he = extent('cleat-enveloping.csv'); p, fp, g0, hp = extent('cleat-point.csv')
+print('%.3f %.3f %.0f %.0f %.0f %.4f %.4f' % (e, p, fe, fp, f0, he, hp))")
+set -- $r
+check "cleat: the point tire's effective height follows the profile (above 5 mm over $2 m, cleat 0.19 m)" \
+    py "exit(0 if abs($2 - 0.187) < 0.03 and abs($7 - 0.05) < 0.002 else 1)"
+check "cleat: the enveloping tire's rises over a patch-length scale ($1 m > $2 + 0.1 m) and is filtered (peak $6 < $7)" \
+    py "exit(0 if $1 > $2 + 0.1 and $6 < $7 else 1)"
+# quasi-static estimate of the peak load: the static load plus the
+# vertical stiffness (411 kN/m) times the effective height, the wheel
+# held; the wheel's rise lowers the increment, the tire's damping at the
+# impact raises it: stated band [0.3, 2] of the estimate's increment
+check "cleat: peak tire load $3 N within [0.3, 2] x the quasi-static increment 411e3 x $6 m over $5 N" \
+    py "inc = $3 - $5; q = 411e3 * $6; exit(0 if 0.3 * q < inc < 2 * q else 1)"
+mbd-run -V "$V" -r cleat.rgrd --start 9 --speed 5 -t 0.45 --dt-out 0.0005 \
+    -c 'fl_wheel.x,fl_tire_heff,fl_tire_fz' -o cleat-fine.csv
+r=$(py "
+a = rd('cleat-enveloping.csv'); b = rd('cleat-fine.csv')
+print('%.3g' % max(abs(a[k] - b[k][::2]).max() / abs(a[k]).max() for k in a))")
+check "cleat: the response does not depend on the output step (worst $r)" py "exit(0 if $r < 1e-9 else 1)"
+
+# --- convergence ----------------------------------------------------------
+for tol in 1 2 100; do
+	rt=$(py "print(1e-4 / $tol)"); at=$(py "print(1e-6 / $tol)")
+	mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.6 --dt-out 0.002 --rtol $rt --atol $at \
+	    --set run.settle=1 \
+	    -c '*_lca_*_f?' -o conv-$tol.csv
+done
+for tol in 2 100; do
+	r=$(py "
+a = rd('conv-1.csv'); b = rd('conv-$tol.csv')
+print('%.3g' % max(rms(a[k] - b[k]) / rms(b[k]) for k in a if k != 't'))")
+	check "convergence: tolerances / $tol change the LCA bushing loads by $r RMS (< 1 %)" \
+	    py "exit(0 if $r < 0.01 else 1)"
+done
+
+# --- metadata, determinism ----------------------------------------------------
+check "metadata: total_mass, the vehicle digest, solver statistics" sh -c \
+    "grep -q '^# total_mass = ' st.csv && grep -q '^# vehicle_crc32 = ' st.csv && grep -q '^# jacobian_evals = ' st.csv"
+mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
+    -c "*_tire_fz,*_tire_cpx,$BODIES" -o st2.csv
+check "deterministic: the same run writes the same rows" sh -c \
+    "grep -v wall_time st.csv > a.txt; grep -v wall_time st2.csv > b.txt; cmp -s a.txt b.txt"
+
+# --- failure paths ------------------------------------------------------------
+sed 's/^uca.mass = 5.813$/uca.mas = 5.813/' "$V" > bad.ini
+expect 1 'bad.ini:[0-9]+: unknown key .front.uca.mas' "a bad key names file:line:key" \
+    mbd-run -V bad.ini --flat -t 0.1 -o never.csv
+check "no partial -o file" test ! -e never.csv
+expect 1 "--set front.spring.scael" "a bad --set key names the option" \
+    mbd-run -V "$V" --flat -t 0.1 --set front.spring.scael=2
+expect 1 "front.spring.scale.*number" "a bad --set value" \
+    mbd-run -V "$V" --flat -t 0.1 --set front.spring.scale=abc
+expect 1 "tire" "a bad tire key" mbd-run -V "$V" --flat -t 0.1 --set tire.nosuch=1
+expect 2 "-m and -V exclude" "-m and -V together" \
+    mbd-run -V "$V" -m "$TOP/samples/mechanisms/pendulum.ini"
+expect 2 "exclude" "-r and --flat together" mbd-run -V "$V" -r sym.rgrd --flat
+expect 2 "exclude" "-t and --distance together" mbd-run -V "$V" --flat -t 1 --distance 3
+head -c 500 sym.rgrd > trunc.rgrd
+expect 1 "trunc.rgrd" "a truncated road names the file" mbd-run -V "$V" -r trunc.rgrd -t 0.1 -o never.csv
+check "no partial -o file after a bad road" test ! -e never.csv
+expect 1 "no frame with realization index 5" "-i: a missing realization" \
+    mbd-run -V "$V" -r sym.rgrd -i 5 -t 0.1
+finish
