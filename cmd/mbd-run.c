@@ -140,7 +140,7 @@ main(int argc, char **argv)
 	const char *model = NULL, *pattern = NULL, *vpath = NULL, *rpath = NULL;
 	const char *sets[RUN_MAX_SET];
 	double tend = 0, dt = 0, rtol = 0, atol = 0, t0, t, *row;
-	double speed = 10, start = NAN, dist = 0, settle = 0;
+	double speed = 10, start = NAN, dist = 0, settle = 0, srtol = 0, satol = 0;
 	long rindex = -1;
 	int linsol = -1, jac = -1, c, rc, flat = 0, nset = 0, vopt = 0;
 	mbd_vehicle *veh = NULL;
@@ -321,6 +321,7 @@ main(int argc, char **argv)
 		if (dt > 0)
 			o.dt_out = dt;
 		settle = mbd_vehicle_settle(veh);
+		mbd_vehicle_settle_tol(veh, &srtol, &satol);
 		/* the settle ends on an output row */
 		settle = ceil(settle / o.dt_out - RUN_T_SLACK) * o.dt_out;
 		if (dist > 0)
@@ -355,8 +356,16 @@ main(int argc, char **argv)
 		names[k + 1] = mbd_channel_name(s, idx[k]);
 
 	t0 = now();
-	if ((rc = mbd_sim_new(&sim, s, &o, idx, n, &e)) != RQ_OK)
+	if (veh && settle > 0) {
+		/* the settle at its own (loose) tolerances */
+		mbd_opts os = o;
+		os.rtol = srtol;
+		os.atol = satol;
+		if ((rc = mbd_sim_new(&sim, s, &os, idx, n, &e)) != RQ_OK)
+			die("%s: %s", model, e.msg);
+	} else if ((rc = mbd_sim_new(&sim, s, &o, idx, n, &e)) != RQ_OK) {
 		die("%s: %s", model, e.msg);
+	}
 	info = mbd_system_info(s);
 	mbd_sim_stats(sim, &st);
 	cli_progress(&cc, "%s: %d bodies, %d joints, %d force elements, %d "
@@ -378,6 +387,8 @@ main(int argc, char **argv)
 		setd(&meta, "total_mass", mbd_vehicle_mass(veh));
 		setd(&meta, "speed", speed);
 		setd(&meta, "settle", settle);
+		setd(&meta, "settle_rtol", srtol);
+		setd(&meta, "settle_atol", satol);
 		if (have_rinfo) {
 			kv_set(&meta, "road", rpath ? rpath : "<stdin>", NULL);
 			kv_setf(&meta, NULL, "road_index", "%llu",
@@ -421,6 +432,9 @@ main(int argc, char **argv)
 	while ((rc = mbd_sim_next(sim, &t, row + 1, &e)) == 1) {
 		if (t < settle - RUN_T_SLACK * o.dt_out)
 			continue;
+		if (veh && nrows == 0 &&
+		    mbd_sim_set_tol(sim, o.rtol, o.atol, &e) != RQ_OK)
+			die_err(&e);
 		row[0] = t - settle;
 		if (csvio_write_row(out, row, n + 1, &e) != RQ_OK)
 			die_err(&e);

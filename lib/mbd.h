@@ -128,6 +128,11 @@ int mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e);
 
 void mbd_sim_stats(const mbd_sim *sim, mbd_stats *st);
 
+/* Changes the tolerances from the next step on (the error weights are
+ * computed at every step): a settle phase at loose tolerances, then the
+ * run.  RQ_EARG unless both are positive. */
+int mbd_sim_set_tol(mbd_sim *sim, double rtol, double atol, rq_err *e);
+
 /* ---- user elements -------------------------------------------------------
  * A general force element written by the caller, with its own auxiliary
  * ODE states s (tire relaxation, controller integrators): a callback

@@ -30,6 +30,10 @@
 
 enum { JM_PATTERN, JM_CSC, JM_DENSE };
 
+/* mbd_dae_prune_user: the second state is this relative distance from
+ * the given one. */
+#define MBD_PRUNE_NEAR 1e-3
+
 struct mbd_dae {
 	const mbd_system *s;
 	int nb, nk, naux;
@@ -753,22 +757,53 @@ lcg(unsigned long long *st)
 	return (double)(*st >> 11) / 4503599627370496.0 - 1.0;
 }
 
+/* Removes the entries k with drop[k] from the structure: the column
+ * pointers, row indices and the slots of the additions (dropped ones get
+ * the null slot -1) are compacted in place. */
+static void
+compact(mbd_dae *d, const char *drop, long *map)
+{
+	long k, j, u = 0;
+
+	for (j = 0; j < d->n; j++) {
+		long c0 = d->colptr[j];
+		d->colptr[j] = u;
+		for (k = c0; k < d->colptr[j + 1]; k++) {
+			if (!drop[k]) {
+				map[k] = u;
+				d->rowind[u] = d->rowind[k];
+				d->keep[u] = d->keep[k];
+				u++;
+			} else {
+				map[k] = -1;
+			}
+		}
+	}
+	d->colptr[d->n] = u;
+	for (k = 0; k < d->nadd; k++)
+		if (d->slot[k] >= 0)
+			d->slot[k] = map[d->slot[k]];
+	d->nnz = u;
+}
+
 /* Drops the entries that are zero at two random states: they are
  * structurally zero (the blocks are written whole).  Additions to them
- * get the null slot -1. */
+ * get the null slot -1.  Entries of user blocks stay (d->keep). */
 static int
 prune(mbd_dae *d, double *y, double *yp)
 {
 	unsigned long long st = 0x6d6264ULL;
 	double *v = calloc((size_t)d->nnz + 1, sizeof *v), *w;
-	long *map = malloc(((size_t)d->nnz + 1) * sizeof *map), k, j, u = 0;
+	long *map = malloc(((size_t)d->nnz + 1) * sizeof *map), k;
+	char *drop = calloc((size_t)d->nnz + 1, 1);
 	int trial, b;
 
 	w = calloc((size_t)d->nnz + 1, sizeof *w);
-	if (!v || !map || !w) {
+	if (!v || !map || !w || !drop) {
 		free(v);
 		free(map);
 		free(w);
+		free(drop);
 		return -1;
 	}
 	for (trial = 0; trial < 2; trial++) {
@@ -782,28 +817,60 @@ prune(mbd_dae *d, double *y, double *yp)
 		for (k = 0; k < d->nnz; k++)
 			w[k] += fabs(v[k]);
 	}
-	for (j = 0; j < d->n; j++) {
-		long c0 = d->colptr[j];
-		d->colptr[j] = u;
-		for (k = c0; k < d->colptr[j + 1]; k++) {
-			if (w[k] != 0 || !isfinite(w[k]) || d->keep[k]) {
-				map[k] = u;
-				d->rowind[u++] = d->rowind[k];
-			} else {
-				map[k] = -1;
-			}
-		}
-	}
-	d->colptr[d->n] = u;
-	for (k = 0; k < d->nadd; k++)
-		d->slot[k] = map[d->slot[k]];
-	d->nnz = u;
+	for (k = 0; k < d->nnz; k++)
+		drop[k] = !(w[k] != 0 || !isfinite(w[k]) || d->keep[k]);
+	compact(d, drop, map);
 	memset(y, 0, (size_t)d->n * sizeof *y);
 	memset(yp, 0, (size_t)d->n * sizeof *yp);
 	free(v);
 	free(map);
 	free(w);
+	free(drop);
 	return 0;
+}
+
+int
+mbd_dae_prune_user(mbd_dae *d, double t, const double *y, const double *yp,
+    rq_err *e)
+{
+	unsigned long long st = 0x75736572ULL;
+	double *v = calloc((size_t)d->nnz + 1, sizeof *v);
+	double *w = calloc((size_t)d->nnz + 1, sizeof *w);
+	double *y2 = malloc(((size_t)d->n + 1) * sizeof *y2);
+	double *yp2 = malloc(((size_t)d->n + 1) * sizeof *yp2);
+	long *map = malloc(((size_t)d->nnz + 1) * sizeof *map), k;
+	char *drop = calloc((size_t)d->nnz + 1, 1);
+	int rc = RQ_OK, trial;
+
+	if (!v || !w || !y2 || !yp2 || !map || !drop) {
+		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
+		goto out;
+	}
+	for (trial = 0; trial < 2; trial++) {
+		for (k = 0; k < d->n; k++) {
+			double f = trial ? MBD_PRUNE_NEAR * lcg(&st) : 0;
+			y2[k] = y[k] + f * (1 + fabs(y[k]));
+			yp2[k] = yp[k] + f * (1 + fabs(yp[k]));
+		}
+		mbd_dae_jac_csc(d, t, 10, y2, yp2, v);
+		for (k = 0; k < d->nnz; k++)
+			w[k] += fabs(v[k]);
+	}
+	for (k = 0; k < d->nnz; k++)
+		drop[k] = d->keep[k] && w[k] == 0;
+	compact(d, drop, map);
+	free(d->color);
+	d->color = NULL;
+	if (color_columns(d) != 0)
+		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
+out:
+	free(v);
+	free(w);
+	free(y2);
+	free(yp2);
+	free(map);
+	free(drop);
+	return rc;
 }
 
 int

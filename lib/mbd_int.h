@@ -279,6 +279,14 @@ int mbd_dae_jac_fd_csc(mbd_dae *d, double t, double cj, const double *y,
     long *nres);
 int mbd_dae_ncolors(const mbd_dae *d);
 
+/* Drops the entries of the user elements' blocks that are zero at the
+ * state (t, y, yp) and at a state near it (the finite-difference blocks
+ * are kept whole by mbd_dae_new, since a tire out of contact at its
+ * random states has zero blocks; at the run's initial state the real
+ * couplings show), and recolours the columns.  RQ_ENOMEM. */
+int mbd_dae_prune_user(mbd_dae *d, double t, const double *y,
+    const double *yp, rq_err *e);
+
 /* The outputs of user element u at the state y (cached per state: call
  * mbd_dae_states first; the cache is dropped by the next state). */
 const double *mbd_dae_user_out(mbd_dae *d, int u, double t, const double *y);

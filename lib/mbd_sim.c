@@ -244,6 +244,10 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	}
 	if ((rc = mbd_ic_finish(s, sim->t0, q, sim->y0, sim->yp0, e)) != RQ_OK)
 		goto fail;
+	if (s->nu && (rc = mbd_dae_prune_user(sim->d, sim->t0, sim->y0,
+	    sim->yp0, e)) != RQ_OK)
+		goto fail;
+	sim->st.jac_nnz = mbd_dae_nnz(sim->d);
 	free(q);
 	q = NULL;
 	mbd_dae_states(sim->d, sim->y0, sim->yp0);
@@ -464,4 +468,14 @@ mbd_sim_stats(const mbd_sim *sim, mbd_stats *st)
 		st->last_order = k;
 	if (IDAGetLastStep(sim->ida, &h) == IDA_SUCCESS)
 		st->last_step = h;
+}
+
+int
+mbd_sim_set_tol(mbd_sim *sim, double rtol, double atol, rq_err *e)
+{
+	if (!(rtol > 0) || !(atol > 0))
+		return rq_err_set(e, RQ_EARG, "bad tolerances");
+	sim->o.rtol = rtol;
+	sim->o.atol = atol;
+	return RQ_OK;
 }

@@ -35,8 +35,8 @@
 #include "tire.h"
 
 #define VH_MAXTAB 64
+/* Gravity, m/s^2 (standard gravity rounded as in the engine's models). */
 #define VH_G 9.81
-/* Chrono's inch in metres (HMMWV_DoubleWishbone.cpp in2m). */
 
 /* ---- parameters -------------------------------------------------------- */
 
@@ -80,7 +80,7 @@ struct mbd_vehicle {
 	double m_rack, J_rack[3];
 	vh_axle ax[2];        /* front, rear */
 	vh_driver drv;
-	double settle, rtol, atol, dt_out, h_max;
+	double settle, settle_rtol, settle_atol, rtol, atol, dt_out, h_max;
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
@@ -185,6 +185,8 @@ all_params(vh_tab *t, mbd_vehicle *v)
 	padd(t, "driver", "ky", P_NUM, 1, &v->drv.ky, NULL, 1);
 	padd(t, "driver", "kpsi", P_NUM, 1, &v->drv.kpsi, NULL, 1);
 	padd(t, "run", "settle", P_NUM, 1, &v->settle, NULL, 0);
+	padd(t, "run", "settle_rtol", P_NUM, 1, &v->settle_rtol, NULL, 0);
+	padd(t, "run", "settle_atol", P_NUM, 1, &v->settle_atol, NULL, 0);
 	padd(t, "solver", "rtol", P_NUM, 1, &v->rtol, NULL, 0);
 	padd(t, "solver", "atol", P_NUM, 1, &v->atol, NULL, 0);
 	padd(t, "solver", "dt_out", P_NUM, 1, &v->dt_out, NULL, 0);
@@ -332,6 +334,7 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 		}
 	}
 	if (!(v->settle >= 0) || !(v->rtol > 0) || !(v->atol > 0) ||
+	    !(v->settle_rtol > 0) || !(v->settle_atol > 0) ||
 	    !(v->dt_out > 0) || !(v->h_max >= 0))
 		return rq_err_set(e, RQ_EDATA, "%s: run.settle >= 0, solver.rtol, "
 		    "atol, dt_out > 0 expected", name);
@@ -361,6 +364,8 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 	axle_defaults(&v->ax[0]);
 	axle_defaults(&v->ax[1]);
 	v->settle = 2;
+	v->settle_rtol = 1e-3;
+	v->settle_atol = 1e-5;
 	v->rtol = 1e-4;
 	v->atol = 1e-6;
 	v->dt_out = 1e-3;
@@ -511,6 +516,13 @@ mbd_vehicle_settle(const mbd_vehicle *v)
 }
 
 void
+mbd_vehicle_settle_tol(const mbd_vehicle *v, double *rtol, double *atol)
+{
+	*rtol = v->settle_rtol;
+	*atol = v->settle_atol;
+}
+
+void
 mbd_vehicle_solver(const mbd_vehicle *v, mbd_opts *o)
 {
 	o->rtol = v->rtol;
@@ -630,7 +642,7 @@ steer_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
     double *F, double *sdot, double *out)
 {
 	const vh_driver *d = ctx;
-	double ay[3], d0[3], rel[3], wxr[3], u, ud, cmd, psi, f, P[3];
+	double ay[3], rel[3], wxr[3], u, ud, cmd, psi, f, P[3];
 	int i;
 
 	(void)t;
@@ -638,7 +650,6 @@ steer_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
 	(void)sdot;
 	for (i = 0; i < 3; i++)
 		ay[i] = b[0].A[3 * i + 1];
-	m3_mul_v(d0, b[0].A, d->rack0);
 	v3_sub(rel, b[1].r, b[0].r);
 	u = v3_dot(rel, ay) - d->rack0[1];
 	v3_sub(P, b[1].v, b[0].v);
@@ -666,7 +677,6 @@ steer_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
 		out[1] = u;
 		out[2] = cmd;
 	}
-	(void)d0;
 	return 0;
 }
 
@@ -787,9 +797,8 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	const vh_axle *a = &v->ax[c / 2];
 	int side = (c % 2) ? -1 : 1;
 	const char *n = cname[c], *an = c < 2 ? "front" : "rear";
-	double P[3], Q[3], ucm[3], lcm[3], upc[3], wc[3], zero[3] = { 0, 0, 0 };
-	double Jw[3], r0 = a->tire.r0;
-	char bn[64], mk[64], o1[256], o2[256], tmp[64];
+	double P[3], ucm[3], lcm[3], upc[3], wc[3], Jw[3], r0 = a->tire.r0;
+	char bn[64], o1[256], tmp[64];
 	int k;
 	static const char *const arm[2] = { "uca", "lca" };
 	static const char *const end[2] = { "front", "rear" };
@@ -798,9 +807,8 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	apt(a, a->lca_cm, side, lcm);
 	apt(a, a->upright, side, upc);
 	apt(a, a->spindle, side, wc);
-	/* chassis markers (appended to the chassis body by the caller's
-	 * order: written here as a separate [body] is impossible, so the
-	 * chassis markers are written in w_chassis_markers) */
+	/* the chassis ends of the bushings, springs, shocks and rear tie
+	 * rods are markers of the chassis (w_chassis) */
 	(void)cg;
 	/* UCA */
 	snprintf(bn, sizeof bn, "%s_uca", n);
@@ -809,7 +817,6 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 		double f[3], b[3];
 		const double *ar = k ? a->lca_f : a->uca_f, *br = k ? a->lca_b :
 		    a->uca_b;
-		(void)o2;
 		apt(a, ar, side, f);
 		apt(a, br, side, b);
 		pivot_orient(o1, sizeof o1, f, b);
@@ -884,9 +891,6 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	    a->belt_k[0], a->belt_k[1], a->belt_k[2], a->belt_kr[0],
 	    a->belt_kr[1], a->belt_kr[2], a->belt_c[0], a->belt_c[1],
 	    a->belt_c[2], a->belt_cr[0], a->belt_cr[1], a->belt_cr[2]);
-	(void)Q;
-	(void)zero;
-	(void)mk;
 }
 
 /* the chassis body with every marker of the corners and the rack mount */
@@ -1021,9 +1025,9 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 	for (k = 0; k < 2; k++)
 		if (r->contact >= 0)
 			v->ax[k].tire.contact = r->contact;
-	/* the road height at the start (the front axle's centre line) */
-	road_eval(rd, r->start - v->ax[0].loc[0] + v->ax[0].loc[0] -
-	    r->speed * v->settle, r->lateral, &zr, &dx, &dy, &mu);
+	/* the road height where the front axle starts the settle */
+	road_eval(rd, r->start - r->speed * v->settle, r->lateral, &zr, &dx,
+	    &dy, &mu);
 	if (build_text(v, r, zr, &mb) != 0) {
 		free(mb.p);
 		return rq_err_set(e, RQ_ENOMEM, "out of memory");

@@ -59,6 +59,9 @@ int mbd_vehicle_build(mbd_vehicle *v, const road *rd,
 /* The settle time before the output starts (the vehicle file's
  * run.settle, s), and the solver settings of the file. */
 double mbd_vehicle_settle(const mbd_vehicle *v);
+/* The settle's tolerances (run.settle_rtol, run.settle_atol): the settle
+ * only has to reach the equilibrium, not to follow it accurately. */
+void mbd_vehicle_settle_tol(const mbd_vehicle *v, double *rtol, double *atol);
 void mbd_vehicle_solver(const mbd_vehicle *v, mbd_opts *o);
 /* Total mass of the vehicle, kg. */
 double mbd_vehicle_mass(const mbd_vehicle *v);

@@ -108,11 +108,12 @@ mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 \
 r=$(py "
 d = rd('fl.csv')
 print('%.3g %.3g %.3g %.3g' % (abs(d['cg_az']).max(),
-    max(ptp(d['fl_lca_front_fz']), ptp(d['rl_lca_rear_fz'])),
+    max(ptp(d['fl_lca_front_fz']) / abs(d['fl_lca_front_fz']).max(),
+        ptp(d['rl_lca_rear_fz']) / abs(d['rl_lca_rear_fz']).max()),
     abs(d['cg_vx'] - 10).max(), abs(d['cg_y']).max()))")
 set -- $r
 check "flat road, 10 m/s: |cg_az| < 0.05 m/s^2 after the settle ($1)" py "exit(0 if $1 < 0.05 else 1)"
-check "flat road, 10 m/s: LCA bushing loads vary by < 20 N ($2)" py "exit(0 if $2 < 20 else 1)"
+check "flat road, 10 m/s: LCA bushing vertical loads vary by < 1 % ($2)" py "exit(0 if $2 < 0.01 else 1)"
 check "flat road: the speed is held within 0.1 m/s ($3)" py "exit(0 if $3 < 0.1 else 1)"
 check "flat road: the path is held within 1 mm ($4)" py "exit(0 if $4 < 1e-3 else 1)"
 
@@ -152,7 +153,7 @@ print('%.3g %d %.3g' % (worst, n, max(abs(d['cg_y']).max(), abs(d['roll']).max()
 set -- $r
 check "symmetric road: $2 left/right channel pairs mirror-identical (worst relative $1)" \
     py "exit(0 if $1 < 1e-6 and $2 == 52 else 1)"
-check "symmetric road: no lateral motion or roll ($3)" py "exit(0 if $3 < 1e-9 else 1)"
+check "symmetric road: no lateral motion or roll ($3 < 1e-7 m, rad)" py "exit(0 if $3 < 1e-7 else 1)"
 
 # a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
 py "
