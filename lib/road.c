@@ -301,6 +301,71 @@ axis_setup(struct axis *a, double u, size_t n, int cubic)
 	return outside;
 }
 
+/* Keys / Catmull-Rom weights on nodes i-1..i+2 at t in [0, 1] and their
+ * t-derivatives (the same polynomials as in axis_setup). */
+static void
+keys_weights(double t, double *w, double *dw)
+{
+	double t2 = t * t, t3 = t2 * t;
+
+	w[0] = 0.5 * (-t + 2 * t2 - t3);
+	w[1] = 0.5 * (2 - 5 * t2 + 3 * t3);
+	w[2] = 0.5 * (t + 4 * t2 - 3 * t3);
+	w[3] = 0.5 * (-t2 + t3);
+	dw[0] = 0.5 * (-1 + 4 * t - 3 * t2);
+	dw[1] = 0.5 * (-10 * t + 9 * t2);
+	dw[2] = 0.5 * (1 + 8 * t - 9 * t2);
+	dw[3] = 0.5 * (-2 * t + 3 * t2);
+}
+
+/* The bicubic evaluation away from the border (the four-node stencil
+ * inside the grid on both axes), the hot path of the enveloping tire:
+ * a plain 4 x 4 tensor sum.  Returns 0 (nothing written) when the point
+ * needs the border treatment. */
+static int
+road_eval_interior(const road *r, double x, double y, double *z,
+    double *dzdx, double *dzdy, double *mu)
+{
+	double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+	double wx[4], dwx[4], wy[4], dwy[4], sz = 0, sx = 0, sy = 0, sm = 0;
+	const double *row;
+	size_t i, j;
+	int a;
+
+	if (!(u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
+	    v < (double)(r->ny - 2)))
+		return 0;
+	i = (size_t)u;
+	j = (size_t)v;
+	keys_weights(u - (double)i, wx, dwx);
+	keys_weights(v - (double)j, wy, dwy);
+	row = r->z + (i - 1) * r->ny + (j - 1);
+	for (a = 0; a < 4; a++, row += r->ny) {
+		double rz = row[0] * wy[0] + row[1] * wy[1] + row[2] * wy[2] +
+		    row[3] * wy[3];
+		double rd = row[0] * dwy[0] + row[1] * dwy[1] + row[2] * dwy[2] +
+		    row[3] * dwy[3];
+
+		sz += wx[a] * rz;
+		sx += dwx[a] * rz;
+		sy += wx[a] * rd;
+	}
+	if (mu && r->mu) {
+		row = r->mu + (i - 1) * r->ny + (j - 1);
+		for (a = 0; a < 4; a++, row += r->ny)
+			sm += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
+			    row[2] * wy[2] + row[3] * wy[3]);
+	}
+	*z = sz;
+	if (dzdx)
+		*dzdx = sx / r->dx;
+	if (dzdy)
+		*dzdy = sy / r->dy;
+	if (mu)
+		*mu = r->mu ? (sm > 0 ? sm : 0) : ROAD_MU_DEFAULT;
+	return 1;
+}
+
 int
 road_eval(const road *r, double x, double y, double *z, double *dzdx,
     double *dzdy, double *mu)
@@ -325,6 +390,8 @@ road_eval(const road *r, double x, double y, double *z, double *dzdx,
 	if (!isfinite(y))
 		y = y > 0 ? HUGE_VAL : -HUGE_VAL;
 	cubic = r->interp == ROAD_BICUBIC;
+	if (cubic && z && road_eval_interior(r, x, y, z, dzdx, dzdy, mu))
+		return 0;
 	outside = axis_setup(&ax, (x - r->x0) / r->dx, r->nx, cubic);
 	outside |= axis_setup(&ay, (y - r->y0) / r->dy, r->ny, cubic);
 	for (a = 0; a < ax.n; a++) {
@@ -358,4 +425,81 @@ road_eval(const road *r, double x, double y, double *z, double *dzdx,
 	if (mu)
 		*mu = r->mu ? (sm > 0 ? sm : 0) : ROAD_MU_DEFAULT;
 	return outside;
+}
+
+double
+road_height(const road *r, double x, double y, double *mu)
+{
+	double z;
+
+	if (r->flat) {
+		if (mu)
+			*mu = r->mu0;
+		return r->z0;
+	}
+	if (r->interp == ROAD_BICUBIC) {
+		double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+
+		if (u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
+		    v < (double)(r->ny - 2)) {
+			/* the interior 4 x 4 sum, heights only */
+			size_t i = (size_t)u, j = (size_t)v;
+			double t = u - (double)i, t2 = t * t, t3 = t2 * t;
+			double s = v - (double)j, s2 = s * s, s3 = s2 * s;
+			double wx[4] = { 0.5 * (-t + 2 * t2 - t3),
+				0.5 * (2 - 5 * t2 + 3 * t3),
+				0.5 * (t + 4 * t2 - 3 * t3), 0.5 * (-t2 + t3) };
+			double wy[4] = { 0.5 * (-s + 2 * s2 - s3),
+				0.5 * (2 - 5 * s2 + 3 * s3),
+				0.5 * (s + 4 * s2 - 3 * s3), 0.5 * (-s2 + s3) };
+			const double *row = r->z + (i - 1) * r->ny + (j - 1);
+			int a;
+
+			z = 0;
+			for (a = 0; a < 4; a++, row += r->ny)
+				z += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
+				    row[2] * wy[2] + row[3] * wy[3]);
+			if (mu) {
+				double sm = 0;
+
+				if (!r->mu) {
+					*mu = ROAD_MU_DEFAULT;
+					return z;
+				}
+				row = r->mu + (i - 1) * r->ny + (j - 1);
+				for (a = 0; a < 4; a++, row += r->ny)
+					sm += wx[a] * (row[0] * wy[0] +
+					    row[1] * wy[1] + row[2] * wy[2] +
+					    row[3] * wy[3]);
+				*mu = sm > 0 ? sm : 0;
+			}
+			return z;
+		}
+	}
+	if (r->interp == ROAD_BILINEAR) {
+		double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+
+		if (u >= 0 && v >= 0 && u < (double)(r->nx - 1) &&
+		    v < (double)(r->ny - 1)) {
+			size_t i = (size_t)u, j = (size_t)v;
+			double t = u - (double)i, s = v - (double)j;
+			const double *q = r->z + i * r->ny + j;
+
+			z = (1 - t) * ((1 - s) * q[0] + s * q[1]) +
+			    t * ((1 - s) * q[r->ny] + s * q[r->ny + 1]);
+			if (mu) {
+				if (r->mu) {
+					q = r->mu + i * r->ny + j;
+					*mu = (1 - t) * ((1 - s) * q[0] + s * q[1]) +
+					    t * ((1 - s) * q[r->ny] +
+					    s * q[r->ny + 1]);
+				} else {
+					*mu = ROAD_MU_DEFAULT;
+				}
+			}
+			return z;
+		}
+	}
+	road_eval(r, x, y, &z, NULL, NULL, mu);
+	return z;
 }

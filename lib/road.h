@@ -68,6 +68,10 @@ int road_interp(const road *r);
 int road_eval(const road *r, double x, double y, double *z, double *dzdx,
     double *dzdy, double *mu);
 
+/* The height alone (and mu when non-NULL): road_eval without the
+ * gradient, a little cheaper (the enveloping tire's inner loop). */
+double road_height(const road *r, double x, double y, double *mu);
+
 /* The grid's extent (first and last node); a flat road gives
  * -HUGE_VAL .. HUGE_VAL. */
 void road_bounds(const road *r, double *xmin, double *xmax, double *ymin,

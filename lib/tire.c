@@ -373,51 +373,47 @@ env_plane(const tire_params *p, const road *rd, const double *c,
     const double *es, const double *ex0, const double *ew,
     struct plane *pl)
 {
-	double a0, b0;
 	const tire_plan *pn = &p->plan;
 	double eps = p->env_eps;
 	double W = 0, Sx = 0, Sy = 0, Sz = 0, Sm = 0;
 	double Sxx = 0, Sxy = 0, Syy = 0, Sxz = 0, Syz = 0;
-	double X[TIRE_MAX_RIB * TIRE_MAX_PT], Y[TIRE_MAX_RIB * TIRE_MAX_PT];
-	double Z[TIRE_MAX_RIB * TIRE_MAX_PT], w[TIRE_MAX_RIB * TIRE_MAX_PT];
-	double xb, yb, h, det, a, b, reg;
+	double xb, yb, zb, det, a, b, a0, b0, reg;
 	int k;
 
+	/* one pass of weighted raw moments in coordinates relative to the
+	 * wheel centre (offsets < r0, so the centring below loses nothing
+	 * to cancellation whatever the road's absolute elevation) */
 	for (k = 0; k < pn->n; k++) {
-		double px = c[0] + pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
+		double ox = pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
 		    pn->rho[k] * ew[0];
-		double py = c[1] + pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
+		double oy = pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
 		    pn->rho[k] * ew[1];
-		double pz = c[2] + pn->eta[k] * es[2] + pn->xi[k] * ex0[2] -
-		    pn->rho[k] * ew[2];
-		double z, mu, pen, wk;
+		double oz = pn->eta[k] * es[2] - pn->rho[k] * ew[2];
+		double mu, dz, pen, wk;
 
-		road_eval(rd, px, py, &z, NULL, NULL, &mu);
-		pen = z - pz;
+		/* ex0 is horizontal: no xi term in oz */
+		dz = road_height(rd, c[0] + ox, c[1] + oy, &mu) - c[2];
+		pen = dz - oz;
 		wk = pen > 0 ? eps + pen : eps * eps / (eps - pen);
-		X[k] = px;
-		Y[k] = py;
-		Z[k] = z;
-		w[k] = wk;
 		W += wk;
-		Sx += wk * px;
-		Sy += wk * py;
-		Sz += wk * z;
+		Sx += wk * ox;
+		Sy += wk * oy;
+		Sz += wk * dz;
 		Sm += wk * mu;
+		Sxx += wk * ox * ox;
+		Sxy += wk * ox * oy;
+		Syy += wk * oy * oy;
+		Sxz += wk * ox * dz;
+		Syz += wk * oy * dz;
 	}
 	xb = Sx / W;
 	yb = Sy / W;
-	h = Sz / W;
-	/* centred second moments (two passes: no cancellation) */
-	for (k = 0; k < pn->n; k++) {
-		double dxk = X[k] - xb, dyk = Y[k] - yb, dzk = Z[k] - h;
-
-		Sxx += w[k] * dxk * dxk;
-		Sxy += w[k] * dxk * dyk;
-		Syy += w[k] * dyk * dyk;
-		Sxz += w[k] * dxk * dzk;
-		Syz += w[k] * dyk * dzk;
-	}
+	zb = Sz / W;
+	Sxx -= W * xb * xb;
+	Sxy -= W * xb * yb;
+	Syy -= W * yb * yb;
+	Sxz -= W * xb * zb;
+	Syz -= W * yb * zb;
 	/* the regularisation pulls the slopes towards the road's gradient
 	 * under the wheel (a0, b0), so that a plane road stays exact */
 	road_eval(rd, c[0] - p->r0 * ew[0], c[1] - p->r0 * ew[1], NULL, &a0,
@@ -430,7 +426,7 @@ env_plane(const tire_params *p, const road *rd, const double *c,
 	det = Sxx * Syy - Sxy * Sxy;
 	a = (Syy * Sxz - Sxy * Syz) / det;
 	b = (Sxx * Syz - Sxy * Sxz) / det;
-	plane_from_slope(pl, xb, yb, h, a, b, Sm / W);
+	plane_from_slope(pl, c[0] + xb, c[1] + yb, c[2] + zb, a, b, Sm / W);
 }
 
 /* ---------------- TMeasy ---------------- */

@@ -258,6 +258,21 @@ test_gradient_continuity(void)
 			jz = fmax(jz, fabs(za - zb));
 			jg = fmax(jg, fmax(fabs(gxa - gxb), fabs(gya - gyb)));
 		}
+		{
+			double wh = 0;
+
+			for (k = 0; k < 300; k++) {
+				double x = upick(40000 + 2 * (uint64_t)k, -0.2, 2.2);
+				double y = upick(40001 + 2 * (uint64_t)k, -1.2, 1.2);
+				double z, h = road_height(r, x, y, NULL);
+
+				road_eval(r, x, y, &z, NULL, NULL, NULL);
+				wh = fmax(wh, fabs(h - z));
+			}
+			OK(wh == 0, "%s road_height = road_eval's z, inside, at "
+			    "the border and outside (worst %.2g)",
+			    s ? "bicubic" : "bilinear", wh);
+		}
 		OK(jz < 1e-9, "%s height continuous across cell edges (jump "
 		    "%.2g)", s ? "bicubic" : "bilinear", jz);
 		if (s)
@@ -299,6 +314,12 @@ test_outside_and_mu(void)
 		OK(road_eval(r, 0.3, 0.9, &z, &gx, &gy, &mu) == 0, "inside: 0");
 		NEAR(mu, f_mu(0.3, 0.9), EXACT_TOL, "%s mu interpolates the "
 		    "(linear) layer", s ? "bicubic" : "bilinear");
+		{
+			double m2, h = road_height(r, 0.3, 0.9, &m2);
+
+			OK(h == z && m2 == mu, "road_height gives the same z and "
+			    "mu");
+		}
 		/* beyond the x end: edge value, zero slope across, slope along */
 		OK(road_eval(r, xmax + 3.0, 0.9, &z, &gx, &gy, &mu) == 1,
 		    "outside: 1");
