@@ -582,7 +582,7 @@ test_plane_agreement(void)
 		return;
 	for (r = 0; r < 2; r++) {
 		const road *rd = r ? incl : flat;
-		double worst = 0, scale = 0;
+		double worst = 0, scale = 0, ana = 0;
 
 		for (i = 0; i < 50; i++) {
 			tire_in in;
@@ -604,6 +604,28 @@ test_plane_agreement(void)
 			s[1] = 0.004 * (rng_uniform_at(6, 11, (uint64_t)i) - 0.5);
 			tire_eval(&pp, rd, &in, s, &a, da);
 			tire_eval(&pe, rd, &in, s, &b, db);
+			/* analytic: the plane z = f(x, y) has the normal
+			 * (-0.125, 0.0625, 1) / |.| (flat: e_z); the disc's
+			 * deepest point lies r0 sqrt(1 - (n.e_s)^2) below its
+			 * centre along the plane's normal */
+			{
+				double nn[3] = { r ? -0.125 : 0, r ? 0.0625 : 0, 1 };
+				double l = sqrt(nn[0] * nn[0] + nn[1] * nn[1] + 1);
+				double zp = r ? f_plane(in.c[0], in.c[1]) : 0.1;
+				double es[3] = { in.A[1], in.A[4], in.A[7] }, ne, dist;
+
+				for (k = 0; k < 3; k++)
+					nn[k] /= l;
+				ne = nn[0] * es[0] + nn[1] * es[1] + nn[2] * es[2];
+				dist = (in.c[2] - zp) * nn[2];
+				ana = fmax(ana, fabs(a.defl - (pp.r0 * sqrt(1 - ne * ne) -
+				    dist)));
+				for (k = 0; k < 3; k++)
+					ana = fmax(ana, fabs(a.n_eff[k] - nn[k]));
+				/* the contact point lies on the road */
+				ana = fmax(ana, fabs(a.cp[2] - (r ? f_plane(a.cp[0],
+				    a.cp[1]) : 0.1)));
+			}
 			for (k = 0; k < 3; k++) {
 				worst = fmax(worst, fabs(a.F[k] - b.F[k]));
 				worst = fmax(worst, fabs(a.M[k] - b.M[k]));
@@ -618,6 +640,9 @@ test_plane_agreement(void)
 		OK(worst < SAME_TOL * scale, "%s road: point and enveloping "
 		    "contacts agree (50 states, worst %.2g of %.0f N)",
 		    r ? "inclined plane" : "flat", worst, scale);
+		OK(ana < 1e-12, "%s road: deflection, normal and contact point "
+		    "= the disc-plane geometry (worst %.2g)",
+		    r ? "inclined plane" : "flat", ana);
 	}
 	road_free(flat);
 	road_free(incl);
@@ -733,6 +758,69 @@ f_rough(double x, double y)
 	    0.005 * sin(31 * x) * sin(17 * y + 1) + 0.002 * cos(83 * x + 2 * y);
 }
 
+/* Smoothness for the integrator's finite-difference Jacobians: along
+ * random directions in the state (centre position, velocity, spin), the
+ * enveloping contact's forces on a rough bicubic road have central
+ * differences at steps h and h/2 that agree to O(h) (C1: no kinks), and
+ * agree with the point contact's on the same road. */
+static void
+test_smoothness(void)
+{
+	tire_params p;
+	road *rd = grid_road(f_rough, -1, -1, 0.02, 0.02, 201, 101);
+	int c, i;
+
+	tire_params_default(&p);
+	if (!OK(rd != NULL, "smoothness road loads"))
+		return;
+	for (c = 0; c < 2; c++) {
+		double worst = 0;
+		const char *nm = c ? "enveloping" : "point";
+
+		p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
+		for (i = 0; i < 30; i++) {
+			tire_in in, ip;
+			tire_out o;
+			double s[2] = { 0.001, -0.0005 }, ds[2], dir[9], d1[3], d2[3];
+			double h = 1e-5, fp[3], fm[3];
+			int k, m, r;
+
+			wheel(&in, -0.5 + 1.5 * rng_uniform_at(8, 1, (uint64_t)i),
+			    0.2 * rng_uniform_at(8, 2, (uint64_t)i) - 0.1,
+			    p.r0 - 0.025, 0.02, 0.01, 10, 0.2, 0.05, 21.5);
+			for (k = 0; k < 9; k++)
+				dir[k] = rng_uniform_at(8, 10 + (uint64_t)k,
+				    (uint64_t)i) - 0.5;
+			for (r = 0; r < 2; r++) {
+				double hh = r ? h / 2 : h;
+
+				for (m = 0; m < 2; m++) {
+					double sg = m ? -hh : hh;
+
+					ip = in;
+					for (k = 0; k < 3; k++) {
+						ip.c[k] += sg * 0.1 * dir[k];
+						ip.v[k] += sg * dir[3 + k];
+						ip.w[k] += sg * 10 * dir[6 + k];
+					}
+					tire_eval(&p, rd, &ip, s, &o, ds);
+					for (k = 0; k < 3; k++)
+						(m ? fm : fp)[k] = o.F[k];
+				}
+				for (k = 0; k < 3; k++)
+					(r ? d2 : d1)[k] = (fp[k] - fm[k]) / (2 * hh);
+			}
+			for (k = 0; k < 3; k++)
+				worst = fmax(worst, fabs(d1[k] - d2[k]) /
+				    (fabs(d1[k]) + 1e3));
+		}
+		OK(worst < 1e-3, "%s: forces smooth in the state (central "
+		    "differences at h and h/2 agree, worst relative %.2g)", nm,
+		    worst);
+	}
+	road_free(rd);
+}
+
 static double
 now(void)
 {
@@ -788,6 +876,7 @@ main(void)
 	test_symmetry_and_moments();
 	test_plane_agreement();
 	test_cleat();
+	test_smoothness();
 	test_timing();
 	return tap_done();
 }
