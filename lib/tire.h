@@ -118,7 +118,7 @@ typedef struct tire_out {
 	double F[3];   /* force on the body at its centre, ground axes */
 	double M[3];   /* moment about its centre, ground axes */
 	double fx, fy, fz;   /* in the contact frame (longitudinal, lateral, normal) */
-	double kappa, alpha; /* longitudinal slip, slip angle (rad) */
+	double kappa, alpha; /* TMeasy slip sx = -v_sx / v_T (> 0 driving); atan(sy), rad (> 0 pushes fy > 0) */
 	double defl;         /* radial deflection, m */
 	double h_eff;        /* effective road plane's height under the wheel centre, m */
 	double n_eff[3];     /* effective road normal */

@@ -6,7 +6,8 @@
  * reducing to the pure curves; friction scaling; mirror symmetry; the
  * tread dynamics' time constant and steady state, standstill; moment =
  * sum of r x F; point and enveloping contacts identical on plane roads;
- * the enveloping contact filtering a half-sine cleat; timing.
+ * the enveloping contact filtering a half-sine cleat and the real Belgian
+ * block; smoothness in the state; timing.
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -16,6 +17,7 @@
 #include <time.h>
 
 #include "road.h"
+#include "roadfmt.h"
 #include "rng.h"
 #include "tap.h"
 #include "tire.h"
@@ -821,6 +823,114 @@ test_smoothness(void)
 	road_free(rd);
 }
 
+/* The real Belgian block (samples/roads/belgian_block.crg, a 2 m x
+ * 0.8 m region free of missing nodes converted to rgrd through the
+ * roadfmt library): a wheel at its static height rolled along it.  The
+ * enveloping contact filters the block edges: its load varies less than
+ * the point contact's, with about the same mean. */
+static road *
+belgian_block(void)
+{
+	FILE *in = fopen(TOP "/samples/roads/belgian_block.crg", "rb");
+	FILE *mem = tmpfile();
+	road_src *src = NULL, *rs = NULL;
+	road_sink *k = NULL;
+	road_info info;
+	double region[4] = { 731.0, 733.0, -0.4, 0.4 };
+	const float *sl;
+	rgrd_reader *rdr = NULL;
+	rgrd_info gi;
+	road *r = NULL;
+	rq_err e;
+	int ok, st = 1;
+
+	memset(&info, 0, sizeof info);
+	if (!in || !mem) {
+		if (in)
+			fclose(in);
+		if (mem)
+			fclose(mem);
+		return NULL;
+	}
+	ok = road_src_open(&src, in, "belgian_block.crg", &e) == RQ_OK;
+	ok = ok && road_src_resample(&rs, src, region, 0, 0, &e) == RQ_OK;
+	if (!ok)
+		road_src_free(src);
+	ok = ok && road_src_next(rs, &info, &e) == 1 &&
+	    road_sink_new(&k, ROAD_FMT_RGRD, mem, "mem", NULL, &e) == RQ_OK &&
+	    road_sink_begin(k, &info, &e) == RQ_OK;
+	while (ok && (st = road_src_slice(rs, &sl, &e)) == 1)
+		ok = road_sink_slice(k, sl, &e) == RQ_OK;
+	ok = ok && st == 0 && road_sink_end(k, &e) == RQ_OK;
+	road_sink_free(k);
+	road_src_free(rs);
+	road_info_clear(&info);
+	fclose(in);
+	rewind(mem);
+	if (ok && rgrd_reader_new(&rdr, mem, "mem", &e) == RQ_OK &&
+	    rgrd_reader_next(rdr, &gi, &e) == 1 &&
+	    road_from_rgrd(&r, rdr, &gi, &e) != RQ_OK)
+		r = NULL;
+	rgrd_reader_free(rdr);
+	fclose(mem);
+	if (!ok)
+		printf("# belgian block: %s\n", e.msg);
+	return r;
+}
+
+static void
+test_belgian_block(void)
+{
+	enum { N = 600 };
+	tire_params p;
+	road *rd = belgian_block();
+	double mean[2] = { 0, 0 }, sd[2] = { 0, 0 }, jump[2] = { 0, 0 };
+	double zc, d0;
+	int c, i;
+
+	tire_params_default(&p);
+	if (!OK(rd != NULL, "belgian block loads as a road"))
+		return;
+	d0 = p.fz_nom / p.cz;
+	/* the block tops' level: the wheel at static deflection above the
+	 * mean height of the line */
+	{
+		double m = 0;
+
+		for (i = 0; i < N; i++)
+			m += road_height(rd, 731.2 + 1.6 * i / N, 0.0, NULL);
+		zc = m / N + p.r0 - d0;
+	}
+	for (c = 0; c < 2; c++) {
+		double prev = 0, m2 = 0;
+
+		p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
+		for (i = 0; i < N; i++) {
+			tire_in in;
+			tire_out o;
+			double s[2] = { 0, 0 }, ds[2];
+
+			wheel(&in, 731.2 + 1.6 * i / N, 0.0, zc, 0, 0, 0, 0, 0, 0);
+			tire_eval(&p, rd, &in, s, &o, ds);
+			mean[c] += o.fz / N;
+			m2 += o.fz * o.fz / N;
+			if (i)
+				jump[c] = fmax(jump[c], fabs(o.fz - prev));
+			prev = o.fz;
+		}
+		sd[c] = sqrt(fmax(0, m2 - mean[c] * mean[c]));
+	}
+	printf("# belgian block, wheel at static height over 1.6 m: fz mean / "
+	    "sd / largest step per 2.7 mm: point %.0f / %.0f / %.0f N, "
+	    "enveloping %.0f / %.0f / %.0f N\n", mean[0], sd[0], jump[0],
+	    mean[1], sd[1], jump[1]);
+	OK(sd[1] < 0.7 * sd[0], "belgian block: the enveloping load varies "
+	    "less (sd %.0f N) than the point contact's (%.0f N)", sd[1], sd[0]);
+	OK(jump[1] < 0.5 * jump[0], "belgian block: and has no steps at the "
+	    "block edges (largest %.0f N against %.0f N)", jump[1], jump[0]);
+	road_free(rd);
+}
+
 static double
 now(void)
 {
@@ -877,6 +987,7 @@ main(void)
 	test_plane_agreement();
 	test_cleat();
 	test_smoothness();
+	test_belgian_block();
 	test_timing();
 	return tap_done();
 }
