@@ -13,3 +13,10 @@ for r in 1 2 3; do "$B/tire_eval" "$n"; done |
 awk '{ k = $1 " " $2; v = $3 + 0; if (!(k in best) || v < best[k]) best[k] = v
        if (!(k in order)) { order[k] = ++m; name[m] = k } }
      END { for (i = 1; i <= m; i++) printf "%-22s %8.1f ns per call\n", name[i], best[name[i]] }'
+# cheaper enveloping plans (nrib x npt), bicubic road
+for plan in "3 11" "1 15"; do
+	set -- $plan
+	for r in 1 2 3; do "$B/tire_eval" "$n" "$1" "$2"; done |
+	awk -v pl="$1x$2" '$1 == "bicubic" && $2 == "enveloping" { v = $3 + 0
+	    if (!b || v < b) b = v } END { printf "bicubic enveloping %-5s %6.1f ns per call\n", pl, b }'
+done

@@ -3,8 +3,9 @@
  * enveloping contact, bilinear and bicubic road, on a rough 2 cm grid
  * road (8 m x 2.4 m), with the wheel rolling along it at 10 m/s with slip
  * and camber: the inputs of the calls are precomputed so only tire_eval
- * is timed.  Usage: tire_eval [calls] (default 400000).  Prints one line
- * per case.  Run by bench/tire.sh.
+ * is timed.  Usage: tire_eval [calls [nrib npt]] (default 400000 calls,
+ * the default plan 3 x 15).  Prints one line per case.  Run by
+ * bench/tire.sh.
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -78,6 +79,9 @@ main(int argc, char **argv)
 	if (!rd || !path || n <= 0)
 		return 1;
 	tire_params_default(&p);
+	if (argc > 3 && (tire_param_set(&p, "nrib", argv[2], NULL) ||
+	    tire_param_set(&p, "npt", argv[3], NULL)))
+		return 2;
 	for (k = 0; k < NPATH; k++) {
 		double psi = 0.02 * sin(k * 0.01), phi = 0.01;
 		double cp = cos(psi), sp = sin(psi), cf = cos(phi), sf = sin(phi);

@@ -312,6 +312,14 @@ tire_params_check(tire_params *p, rq_err *e)
 
 /* ---------------- small vector helpers ---------------- */
 
+/* sqrt(a^2 + b^2) without libm's hypot (slow; the arguments here are
+ * forces in N and slips, far from overflow) */
+static double
+len2(double a, double b)
+{
+	return sqrt(a * a + b * b);
+}
+
 static double
 dot3(const double *a, const double *b)
 {
@@ -523,18 +531,18 @@ tm_forces(const tire_params *p, double fz, double sx, double sy,
 		    (fym / dfy0) / (fxm / dfx0 + fym / dfy0);
 		sxn = sx / t->hsx;
 		syn = sy / t->hsy;
-		sc = hypot(sxn, syn);
+		sc = len2(sxn, syn);
 		if (sc > 0) {
 			cph = sxn / sc;
 			sph = syn / sc;
 		} else {
 			cph = sph = TIRE_SQRT1_2;
 		}
-		df0 = hypot(dfx0 * t->hsx * cph, dfy0 * t->hsy * sph);
-		fm = hypot(fxm * cph, fym * sph);
-		sm = hypot(sxm / t->hsx * cph, sym / t->hsy * sph);
-		fs = hypot(fxsl * cph, fysl * sph);
-		ss = hypot(sxs / t->hsx * cph, sys / t->hsy * sph);
+		df0 = len2(dfx0 * t->hsx * cph, dfy0 * t->hsy * sph);
+		fm = len2(fxm * cph, fym * sph);
+		sm = len2(sxm / t->hsx * cph, sym / t->hsy * sph);
+		fs = len2(fxsl * cph, fysl * sph);
+		ss = len2(sxs / t->hsx * cph, sys / t->hsy * sph);
 		f = tm_curve(sc, df0, sm, fm, ss, fs);
 		t->fos = sc > 0 ? f / sc : df0;   /* limit at s = 0: df0 */
 		t->fx = f * cph;
@@ -607,7 +615,7 @@ tire_eval(const tire_params *p, const road *rd, const tire_in *in,
 	ex0[0] = es[1];
 	ex0[1] = -es[0];
 	ex0[2] = 0;
-	nrm = hypot(ex0[0], ex0[1]);
+	nrm = len2(ex0[0], ex0[1]);
 	if (nrm < TIRE_AXIS_MIN)
 		return 0;
 	ex0[0] /= nrm;

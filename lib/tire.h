@@ -10,7 +10,11 @@
  *    effective road plane by least squares weighted by each point's
  *    penetration into the undeformed tread (a radial-spring-like weighting),
  *    so features comparable to the patch are filtered.  On a plane road the
- *    two contacts give the same plane, hence identical forces.
+ *    two contacts give the same plane, hence identical forces.  (The point
+ *    contact extends the local tangent plane under the whole disc, so on
+ *    steep short features such as block edges it overestimates the
+ *    deflection: the known weakness the enveloping contact removes.)
+ *    Cost: 1 road evaluation (point), nrib * npt + 1 (enveloping).
  *  - Vertical force: fz = cz defl + dz d(defl)/dt, clipped at 0 (no pull).
  *  - Slip forces: TMeasy (G. Rill, "Road Vehicle Dynamics", CRC 2011,
  *    ch. 3; Rill, "First order tire dynamics", ECCOMAS 2006): longitudinal
@@ -30,7 +34,9 @@
  * body axes as columns; body y (column 1) is the spin axis.  Contact frame:
  * ex = longitudinal (ey_spin x n normalised), n = effective road normal,
  * ey = n x ex (lateral).  fx > 0 drives forward along ex, fy along ey,
- * fz along n (>= 0).
+ * fz along n (>= 0).  fx acts at the contact point cp, fy behind it by the
+ * pneumatic trail, fz ahead of it by rr r_s (rolling resistance); M is the
+ * sum of their moments r x F about the body centre.
  */
 #ifndef RQ_TIRE_H
 #define RQ_TIRE_H
