@@ -6,7 +6,8 @@
  * reducing to the pure curves; friction scaling; mirror symmetry; the
  * tread dynamics' time constant and steady state, standstill; moment =
  * sum of r x F; point and enveloping contacts identical on plane roads;
- * the enveloping contact filtering a half-sine cleat; timing.
+ * the enveloping contact filtering a half-sine cleat and the real Belgian
+ * block; smoothness in the state; timing.
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -16,6 +17,7 @@
 #include <time.h>
 
 #include "road.h"
+#include "roadfmt.h"
 #include "rng.h"
 #include "tap.h"
 #include "tire.h"
@@ -582,7 +584,7 @@ test_plane_agreement(void)
 		return;
 	for (r = 0; r < 2; r++) {
 		const road *rd = r ? incl : flat;
-		double worst = 0, scale = 0;
+		double worst = 0, scale = 0, ana = 0;
 
 		for (i = 0; i < 50; i++) {
 			tire_in in;
@@ -604,6 +606,28 @@ test_plane_agreement(void)
 			s[1] = 0.004 * (rng_uniform_at(6, 11, (uint64_t)i) - 0.5);
 			tire_eval(&pp, rd, &in, s, &a, da);
 			tire_eval(&pe, rd, &in, s, &b, db);
+			/* analytic: the plane z = f(x, y) has the normal
+			 * (-0.125, 0.0625, 1) / |.| (flat: e_z); the disc's
+			 * deepest point lies r0 sqrt(1 - (n.e_s)^2) below its
+			 * centre along the plane's normal */
+			{
+				double nn[3] = { r ? -0.125 : 0, r ? 0.0625 : 0, 1 };
+				double l = sqrt(nn[0] * nn[0] + nn[1] * nn[1] + 1);
+				double zp = r ? f_plane(in.c[0], in.c[1]) : 0.1;
+				double es[3] = { in.A[1], in.A[4], in.A[7] }, ne, dist;
+
+				for (k = 0; k < 3; k++)
+					nn[k] /= l;
+				ne = nn[0] * es[0] + nn[1] * es[1] + nn[2] * es[2];
+				dist = (in.c[2] - zp) * nn[2];
+				ana = fmax(ana, fabs(a.defl - (pp.r0 * sqrt(1 - ne * ne) -
+				    dist)));
+				for (k = 0; k < 3; k++)
+					ana = fmax(ana, fabs(a.n_eff[k] - nn[k]));
+				/* the contact point lies on the road */
+				ana = fmax(ana, fabs(a.cp[2] - (r ? f_plane(a.cp[0],
+				    a.cp[1]) : 0.1)));
+			}
 			for (k = 0; k < 3; k++) {
 				worst = fmax(worst, fabs(a.F[k] - b.F[k]));
 				worst = fmax(worst, fabs(a.M[k] - b.M[k]));
@@ -618,6 +642,9 @@ test_plane_agreement(void)
 		OK(worst < SAME_TOL * scale, "%s road: point and enveloping "
 		    "contacts agree (50 states, worst %.2g of %.0f N)",
 		    r ? "inclined plane" : "flat", worst, scale);
+		OK(ana < 1e-12, "%s road: deflection, normal and contact point "
+		    "= the disc-plane geometry (worst %.2g)",
+		    r ? "inclined plane" : "flat", ana);
 	}
 	road_free(flat);
 	road_free(incl);
@@ -733,6 +760,177 @@ f_rough(double x, double y)
 	    0.005 * sin(31 * x) * sin(17 * y + 1) + 0.002 * cos(83 * x + 2 * y);
 }
 
+/* Smoothness for the integrator's finite-difference Jacobians: along
+ * random directions in the state (centre position, velocity, spin), the
+ * enveloping contact's forces on a rough bicubic road have central
+ * differences at steps h and h/2 that agree to O(h) (C1: no kinks), and
+ * agree with the point contact's on the same road. */
+static void
+test_smoothness(void)
+{
+	tire_params p;
+	road *rd = grid_road(f_rough, -1, -1, 0.02, 0.02, 201, 101);
+	int c, i;
+
+	tire_params_default(&p);
+	if (!OK(rd != NULL, "smoothness road loads"))
+		return;
+	for (c = 0; c < 2; c++) {
+		double worst = 0;
+		const char *nm = c ? "enveloping" : "point";
+
+		p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
+		for (i = 0; i < 30; i++) {
+			tire_in in, ip;
+			tire_out o;
+			double s[2] = { 0.001, -0.0005 }, ds[2], dir[9], d1[3], d2[3];
+			double h = 1e-5, fp[3], fm[3];
+			int k, m, r;
+
+			wheel(&in, -0.5 + 1.5 * rng_uniform_at(8, 1, (uint64_t)i),
+			    0.2 * rng_uniform_at(8, 2, (uint64_t)i) - 0.1,
+			    p.r0 - 0.025, 0.02, 0.01, 10, 0.2, 0.05, 21.5);
+			for (k = 0; k < 9; k++)
+				dir[k] = rng_uniform_at(8, 10 + (uint64_t)k,
+				    (uint64_t)i) - 0.5;
+			for (r = 0; r < 2; r++) {
+				double hh = r ? h / 2 : h;
+
+				for (m = 0; m < 2; m++) {
+					double sg = m ? -hh : hh;
+
+					ip = in;
+					for (k = 0; k < 3; k++) {
+						ip.c[k] += sg * 0.1 * dir[k];
+						ip.v[k] += sg * dir[3 + k];
+						ip.w[k] += sg * 10 * dir[6 + k];
+					}
+					tire_eval(&p, rd, &ip, s, &o, ds);
+					for (k = 0; k < 3; k++)
+						(m ? fm : fp)[k] = o.F[k];
+				}
+				for (k = 0; k < 3; k++)
+					(r ? d2 : d1)[k] = (fp[k] - fm[k]) / (2 * hh);
+			}
+			for (k = 0; k < 3; k++)
+				worst = fmax(worst, fabs(d1[k] - d2[k]) /
+				    (fabs(d1[k]) + 1e3));
+		}
+		OK(worst < 1e-3, "%s: forces smooth in the state (central "
+		    "differences at h and h/2 agree, worst relative %.2g)", nm,
+		    worst);
+	}
+	road_free(rd);
+}
+
+/* The real Belgian block (samples/roads/belgian_block.crg, a 2 m x
+ * 0.8 m region free of missing nodes converted to rgrd through the
+ * roadfmt library): a wheel at its static height rolled along it.  The
+ * enveloping contact filters the block edges: its load varies less than
+ * the point contact's, with about the same mean. */
+static road *
+belgian_block(void)
+{
+	FILE *in = fopen(TOP "/samples/roads/belgian_block.crg", "rb");
+	FILE *mem = tmpfile();
+	road_src *src = NULL, *rs = NULL;
+	road_sink *k = NULL;
+	road_info info;
+	double region[4] = { 731.0, 733.0, -0.4, 0.4 };
+	const float *sl;
+	rgrd_reader *rdr = NULL;
+	rgrd_info gi;
+	road *r = NULL;
+	rq_err e;
+	int ok, st = 1;
+
+	memset(&info, 0, sizeof info);
+	if (!in || !mem) {
+		if (in)
+			fclose(in);
+		if (mem)
+			fclose(mem);
+		return NULL;
+	}
+	ok = road_src_open(&src, in, "belgian_block.crg", &e) == RQ_OK;
+	ok = ok && road_src_resample(&rs, src, region, 0, 0, &e) == RQ_OK;
+	if (!ok)
+		road_src_free(src);
+	ok = ok && road_src_next(rs, &info, &e) == 1 &&
+	    road_sink_new(&k, ROAD_FMT_RGRD, mem, "mem", NULL, &e) == RQ_OK &&
+	    road_sink_begin(k, &info, &e) == RQ_OK;
+	while (ok && (st = road_src_slice(rs, &sl, &e)) == 1)
+		ok = road_sink_slice(k, sl, &e) == RQ_OK;
+	ok = ok && st == 0 && road_sink_end(k, &e) == RQ_OK;
+	road_sink_free(k);
+	road_src_free(rs);
+	road_info_clear(&info);
+	fclose(in);
+	rewind(mem);
+	if (ok && rgrd_reader_new(&rdr, mem, "mem", &e) == RQ_OK &&
+	    rgrd_reader_next(rdr, &gi, &e) == 1 &&
+	    road_from_rgrd(&r, rdr, &gi, &e) != RQ_OK)
+		r = NULL;
+	rgrd_reader_free(rdr);
+	fclose(mem);
+	if (!ok)
+		printf("# belgian block: %s\n", e.msg);
+	return r;
+}
+
+static void
+test_belgian_block(void)
+{
+	enum { N = 600 };
+	tire_params p;
+	road *rd = belgian_block();
+	double mean[2] = { 0, 0 }, sd[2] = { 0, 0 }, jump[2] = { 0, 0 };
+	double zc, d0;
+	int c, i;
+
+	tire_params_default(&p);
+	if (!OK(rd != NULL, "belgian block loads as a road"))
+		return;
+	d0 = p.fz_nom / p.cz;
+	/* the block tops' level: the wheel at static deflection above the
+	 * mean height of the line */
+	{
+		double m = 0;
+
+		for (i = 0; i < N; i++)
+			m += road_height(rd, 731.2 + 1.6 * i / N, 0.0, NULL);
+		zc = m / N + p.r0 - d0;
+	}
+	for (c = 0; c < 2; c++) {
+		double prev = 0, m2 = 0;
+
+		p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
+		for (i = 0; i < N; i++) {
+			tire_in in;
+			tire_out o;
+			double s[2] = { 0, 0 }, ds[2];
+
+			wheel(&in, 731.2 + 1.6 * i / N, 0.0, zc, 0, 0, 0, 0, 0, 0);
+			tire_eval(&p, rd, &in, s, &o, ds);
+			mean[c] += o.fz / N;
+			m2 += o.fz * o.fz / N;
+			if (i)
+				jump[c] = fmax(jump[c], fabs(o.fz - prev));
+			prev = o.fz;
+		}
+		sd[c] = sqrt(fmax(0, m2 - mean[c] * mean[c]));
+	}
+	printf("# belgian block, wheel at static height over 1.6 m: fz mean / "
+	    "sd / largest step per 2.7 mm: point %.0f / %.0f / %.0f N, "
+	    "enveloping %.0f / %.0f / %.0f N\n", mean[0], sd[0], jump[0],
+	    mean[1], sd[1], jump[1]);
+	OK(sd[1] < 0.7 * sd[0], "belgian block: the enveloping load varies "
+	    "less (sd %.0f N) than the point contact's (%.0f N)", sd[1], sd[0]);
+	OK(jump[1] < 0.5 * jump[0], "belgian block: and has no steps at the "
+	    "block edges (largest %.0f N against %.0f N)", jump[1], jump[0]);
+	road_free(rd);
+}
+
 static double
 now(void)
 {
@@ -788,6 +986,8 @@ main(void)
 	test_symmetry_and_moments();
 	test_plane_agreement();
 	test_cleat();
+	test_smoothness();
+	test_belgian_block();
 	test_timing();
 	return tap_done();
 }
