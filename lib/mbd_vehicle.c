@@ -347,7 +347,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 {
 	mbd_vehicle *v;
 	vh_tab *t;
-	char sec[32] = "", line[4096], where[600], key[128];
+	char sec[32] = "", line[4096], where[4400], key[4200];
 	size_t pos = 0;
 	int lineno = 0, rc = RQ_OK, k;
 
