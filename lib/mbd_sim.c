@@ -83,14 +83,14 @@ ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 	mbd_sim *sim = data;
 	const double *y = N_VGetArrayPointer(yy);
 	double *w = N_VGetArrayPointer(ewt), h = 0;
-	long k, ndiff = 13L * sim->s->nb;
+	long k, ndiff = 13L * sim->s->nb, nalg = sim->n - sim->s->naux;
 
 	if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS)
 		return -1;
 	h = fabs(h);
 	for (k = 0; k < sim->n; k++) {
 		w[k] = 1 / (sim->o.rtol * fabs(y[k]) + sim->o.atol);
-		if (k >= ndiff)
+		if (k >= ndiff && k < nalg)
 			w[k] *= h;
 	}
 	return 0;
@@ -244,6 +244,10 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	}
 	if ((rc = mbd_ic_finish(s, sim->t0, q, sim->y0, sim->yp0, e)) != RQ_OK)
 		goto fail;
+	if (s->nu && (rc = mbd_dae_prune_user(sim->d, sim->t0, sim->y0,
+	    sim->yp0, e)) != RQ_OK)
+		goto fail;
+	sim->st.jac_nnz = mbd_dae_nnz(sim->d);
 	free(q);
 	q = NULL;
 	mbd_dae_states(sim->d, sim->y0, sim->yp0);
@@ -279,7 +283,7 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	{
 		double *id = N_VGetArrayPointer(sim->id);
 		for (k = 0; k < sim->n; k++)
-			id[k] = k < 13L * s->nb ? 1.0 : 0.0;
+			id[k] = k < 13L * s->nb || k >= sim->n - s->naux ? 1.0 : 0.0;
 	}
 	if (!(sim->ida = IDACreate(sim->ctx))) {
 		rc = rq_err_set(e, RQ_ECOMPUTE, "SUNDIALS: IDACreate failed");
@@ -466,4 +470,14 @@ mbd_sim_stats(const mbd_sim *sim, mbd_stats *st)
 		st->last_order = k;
 	if (IDAGetLastStep(sim->ida, &h) == IDA_SUCCESS)
 		st->last_step = h;
+}
+
+int
+mbd_sim_set_tol(mbd_sim *sim, double rtol, double atol, rq_err *e)
+{
+	if (!(rtol > 0) || !(atol > 0))
+		return rq_err_set(e, RQ_EARG, "bad tolerances");
+	sim->o.rtol = rtol;
+	sim->o.atol = atol;
+	return RQ_OK;
 }
