@@ -58,6 +58,30 @@ rng_normal_at(uint64_t seed, uint64_t stream, uint64_t i)
 }
 
 void
+rng_normal_fill(uint64_t seed, uint64_t stream, uint64_t i0, size_t n,
+    double *out)
+{
+	size_t k = 0;
+
+	if (n && (i0 & 1)) {           /* odd start: the second of a pair */
+		out[k++] = rng_normal_at(seed, stream, i0);
+	}
+	for (; k + 1 < n; k += 2) {
+		uint32_t w[4];
+		double u1, u2, r;
+
+		rng_block(seed, stream, (i0 + k) >> 1, w);
+		u1 = to_open01(w[0], w[1]);
+		u2 = to_open01(w[2], w[3]);
+		r = sqrt(-2.0 * log(u1));
+		out[k] = r * cos(TWO_PI * u2);
+		out[k + 1] = r * sin(TWO_PI * u2);
+	}
+	if (k < n)
+		out[k] = rng_normal_at(seed, stream, i0 + k);
+}
+
+void
 rng_stream_init(rng_stream *r, uint64_t seed, uint64_t stream)
 {
 	r->seed = seed;

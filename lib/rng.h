@@ -13,6 +13,7 @@
 #ifndef RQ_RNG_H
 #define RQ_RNG_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /* The four 32-bit words of Philox4x32-10 block `block` of (seed, stream). */
@@ -25,6 +26,12 @@ double rng_uniform_at(uint64_t seed, uint64_t stream, uint64_t i);
 /* Standard normal: draw i of (seed, stream), by Box-Muller on the two
  * uniforms of block i/2 (the pair of normals 2k, 2k+1 shares block k). */
 double rng_normal_at(uint64_t seed, uint64_t stream, uint64_t i);
+
+/* out[k] = rng_normal_at(seed, stream, i0 + k) for k < n, bit for bit,
+ * at about half the cost (each Philox block and Box-Muller pair is
+ * computed once for both of its normals). */
+void rng_normal_fill(uint64_t seed, uint64_t stream, uint64_t i0, size_t n,
+    double *out);
 
 /* Sequential convenience over the same numbers. */
 typedef struct rng_stream {
