@@ -1,0 +1,1185 @@
+/*
+ * grf_sample.c — posterior draws, mean and standard deviation of a GRF
+ * on a grid: the dense and circulant-embedding (fft) methods (see
+ * grf_sample.h for the model, the node order and the noise layout).
+ *
+ * Invariants: a realization is a pure function of (seed, index) and the
+ * plan (its noise is drawn by counter, never sequentially), and its
+ * floating-point operations do not depend on the thread that computes
+ * it (BLAS is serial, FFTW plans are FFTW_ESTIMATE and shared), so any
+ * split of the work gives the same bytes.  Set-up work (K_DD's factor,
+ * the dense posterior factor, the embedding's spectrum, the FFTW plans)
+ * is done once in grf_sampler_new.
+ */
+#include "grf_sample.h"
+
+#include <cblas.h>
+#include <fftw3.h>
+#include <lapacke.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "rng.h"
+
+/* Diagonal jitter for a covariance that is numerically singular (a grid
+ * node on a noiseless datum, a smooth kernel at close nodes): JITTER0
+ * times sigma2 first, ten times more at each failure, up to JITTER_MAX
+ * times sigma2 (a standard deviation error of 1e-3 sigma at worst,
+ * recorded in the metadata). */
+#define JITTER0 1e-12
+#define JITTER_MAX 1e-6
+/* A datum is on the lattice when it is within this fraction of a cell
+ * of a node (coordinates written by csvio are exact; the slack covers
+ * x0 + i dx arithmetic). */
+#define LATTICE_SNAP 1e-6
+/* Eigenvalues of the embedding above -EMBED_ROUNDOFF times the largest
+ * are FFT round-off of a spectrum that is zero in exact arithmetic (the
+ * spectrum of a smooth kernel falls to 1e-16 of its peak): set to 0 as
+ * non-negative. */
+#define EMBED_ROUNDOFF 1e-10
+/* The padding grows by this factor per attempt, at most EMBED_MAX_STEPS
+ * times (Dietrich & Newsam: the needed padding is a few length-scales). */
+#define EMBED_GROW 1.5
+#define EMBED_MAX_STEPS 12
+/* Nodes per block of the kriging variance (n x block scratch). */
+#define STD_BLOCK 256
+#define MIB (1024.0 * 1024.0)
+
+static const char *const method_names[GRF_NMETHODS] = { "auto", "dense",
+	"fft" };
+
+const char *
+grf_method_name(grf_method m)
+{
+	return (unsigned)m < GRF_NMETHODS ? method_names[m] : "?";
+}
+
+int
+grf_method_parse(const char *name)
+{
+	int i;
+
+	for (i = 0; i < GRF_NMETHODS; i++)
+		if (strcmp(name, method_names[i]) == 0)
+			return i;
+	return -1;
+}
+
+struct grf_sampler {
+	const grf_model *m;
+	grf_kernel k;
+	grf_grid g;
+	grf_sample_opts o;
+	int dim;              /* 1: a profile (field of x alone) */
+	size_t nf;            /* field nodes: nx ny, or nx for a profile */
+	grf_method method;
+	char reason[320];
+	double mem;
+	/* conditioning data (none when prior or the model has none) */
+	size_t n;
+	const double *xd;     /* the model's, n x dim row-major */
+	double *Ld;           /* n x n lower Cholesky of K_DD + nugget I */
+	double *alpha;        /* (K_DD + nugget I)^-1 (y - m_D) */
+	double jitter_d;
+	/* dense */
+	double *mu;           /* posterior mean at the field nodes */
+	double *var;          /* posterior variance at the field nodes */
+	double *Lp;           /* nf x nf lower Cholesky of the posterior */
+	double jitter_p;
+	/* fft */
+	size_t cnx, cny;      /* computational lattice (grid and data) */
+	size_t ox, oy;        /* the grid's first node in it */
+	size_t mx, my, mh;    /* padded grid; mh = my/2 + 1 */
+	size_t hx;            /* mx/2 + 1 */
+	double *sq;           /* sqrt(lambda)/M on hx x mh (even symmetry) */
+	size_t *dnode;        /* padded node of each datum */
+	double clipped;       /* clipped eigenvalue mass (approx) */
+	double lam_min;       /* most negative eigenvalue / largest */
+	int steps;            /* padding growths */
+	int mem_bound;        /* the growth stopped at max_mem */
+	fftw_plan fwd, bwd;
+};
+
+/* A realization's workspace. */
+typedef struct ws {
+	double *R;            /* fft: padded real grid */
+	fftw_complex *C;      /* fft: its half spectrum */
+	double *f;            /* the field at the nf nodes */
+	double *zd;           /* n: the draw at the data */
+	double *w;            /* dense: nf normals */
+	float *buf;           /* threads > 1: nx ny floats */
+} ws;
+
+/* ---------------------------------------------------------------- */
+
+static double
+mean_at(const grf_model *m, const double *x)
+{
+	double v = 0;
+	int d;
+
+	if (m->nbeta) {
+		v = m->beta[0];
+		for (d = 1; d < m->nbeta; d++)
+			v += m->beta[d] * x[d - 1];
+	}
+	return v;
+}
+
+/* Coordinates of field node i. */
+static void
+node_x(const grf_sampler *s, size_t i, double *x)
+{
+	if (s->dim == 1) {
+		x[0] = s->g.x0 + (double)i * s->g.dx;
+	} else {
+		x[0] = s->g.x0 + (double)(i / s->g.ny) * s->g.dx;
+		x[1] = s->g.y0 + (double)(i % s->g.ny) * s->g.dy;
+	}
+}
+
+/* Cholesky (lower, column-major, in place) of the n x n symmetric matrix
+ * whose strict upper triangle is in A and diagonal in diag; on failure
+ * the lower triangle is restored from the upper one and the diagonal
+ * jittered (JITTER0 .. JITTER_MAX times scale).  Returns 0 and the
+ * jitter used, or -1. */
+static int
+chol_jitter(double *A, size_t n, const double *diag, double scale,
+    double *jitter)
+{
+	double jit = 0;
+	size_t i, j;
+
+	for (;;) {
+		for (j = 0; j < n; j++) {
+			for (i = j + 1; i < n; i++)
+				A[i + j * n] = A[j + i * n];
+			A[j + j * n] = diag[j] + jit;
+		}
+		if (LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'L', (lapack_int)n, A,
+		    (lapack_int)n) == 0) {
+			*jitter = jit;
+			return 0;
+		}
+		jit = jit > 0 ? jit * 10 : JITTER0 * scale;
+		if (jit > JITTER_MAX * scale * 1.0000001)
+			return -1;
+	}
+}
+
+static int
+oom(rq_err *e)
+{
+	return rq_err_set(e, RQ_ENOMEM, "grf-sample: out of memory");
+}
+
+/* K_DD + nugget I, its factor, alpha (R&W eq. 2.25 with the mean
+ * removed, Algorithm 2.1 lines 2-3). */
+static int
+setup_data(grf_sampler *s, rq_err *e)
+{
+	const grf_model *m = s->m;
+	size_t n = s->n, i, j;
+	double *diag, *r;
+	int dim = s->dim;
+
+	s->Ld = malloc(n * n * sizeof *s->Ld);
+	s->alpha = malloc(n * sizeof *s->alpha);
+	diag = malloc(n * sizeof *diag);
+	if (!s->Ld || !s->alpha || !diag) {
+		free(diag);
+		return oom(e);
+	}
+	for (j = 0; j < n; j++) {
+		for (i = 0; i < j; i++)
+			s->Ld[i + j * n] = grf_kernel_eval(&s->k,
+			    s->xd + i * dim, s->xd + j * dim, NULL);
+		diag[j] = grf_kernel_eval(&s->k, s->xd + j * dim,
+		    s->xd + j * dim, NULL) + m->nugget;
+	}
+	if (chol_jitter(s->Ld, n, diag, s->k.sigma2, &s->jitter_d) != 0) {
+		free(diag);
+		return rq_err_set(e, RQ_ECOMPUTE, "the data covariance K_DD + "
+		    "nugget I of %zu points is not positive definite even "
+		    "with a jitter of %g sigma2", n, JITTER_MAX);
+	}
+	free(diag);
+	r = s->alpha;
+	for (i = 0; i < n; i++)
+		r[i] = m->data.y[i] - mean_at(m, s->xd + i * dim);
+	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
+	    (lapack_int)n, r, (lapack_int)n);
+	return RQ_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* dense */
+
+static int
+setup_dense(grf_sampler *s, rq_err *e)
+{
+	size_t nf = s->nf, n = s->n, i, j;
+	double *K, *V = NULL, xi[GRF_MAX_DIM], xj[GRF_MAX_DIM];
+	int dim = s->dim;
+
+	s->mu = malloc(nf * sizeof *s->mu);
+	s->var = malloc(nf * sizeof *s->var);
+	/* the covariance itself only for draws (mean and std need V) */
+	K = s->o.draws ? (s->Lp = malloc(nf * nf * sizeof *K)) : NULL;
+	if (!s->mu || !s->var || (s->o.draws && !K))
+		return oom(e);
+	/* prior covariance, upper triangle and diagonal */
+	for (j = 0; j < nf; j++) {
+		node_x(s, j, xj);
+		for (i = 0; K && i < j; i++) {
+			node_x(s, i, xi);
+			K[i + j * nf] = grf_kernel_eval(&s->k, xi, xj, NULL);
+		}
+		s->var[j] = grf_kernel_eval(&s->k, xj, xj, NULL);
+		if (K)
+			K[j + j * nf] = s->var[j];
+		s->mu[j] = mean_at(s->m, xj);
+	}
+	if (n > 0) {
+		/* V = L^-1 K_DG (n x nf); posterior covariance K_GG - V^T V
+		 * (R&W eq. 2.24), mean m + V^T L^-1 (y - m_D) (eq. 2.23) */
+		double *w = malloc(n * sizeof *w);
+		V = malloc(n * nf * sizeof *V);
+		if (!V || !w) {
+			free(w);
+			free(V);
+			return oom(e);
+		}
+		for (j = 0; j < nf; j++) {
+			node_x(s, j, xj);
+			for (i = 0; i < n; i++)
+				V[i + j * n] = grf_kernel_eval(&s->k,
+				    s->xd + i * dim, xj, NULL);
+		}
+		cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower, CblasNoTrans,
+		    CblasNonUnit, (int)n, (int)nf, 1.0, s->Ld, (int)n, V,
+		    (int)n);
+		/* L^-1 (y - m_D) = L^T alpha */
+		for (i = 0; i < n; i++) {
+			double t = 0;
+			for (j = i; j < n; j++)
+				t += s->Ld[j + i * n] * s->alpha[j];
+			w[i] = t;
+		}
+		cblas_dgemv(CblasColMajor, CblasTrans, (int)n, (int)nf, 1.0, V,
+		    (int)n, w, 1, 1.0, s->mu, 1);
+		free(w);
+		for (j = 0; j < nf; j++) {
+			double t = 0;
+			for (i = 0; i < n; i++)
+				t += V[i + j * n] * V[i + j * n];
+			s->var[j] -= t;
+		}
+		if (K)
+			cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans,
+			    (int)nf, (int)n, -1.0, V, (int)n, 1.0, K, (int)nf);
+		free(V);
+	}
+	if (!s->o.draws)
+		return RQ_OK;
+	if (chol_jitter(K, nf, s->var, s->k.sigma2, &s->jitter_p) != 0)
+		return rq_err_set(e, RQ_ECOMPUTE, "the posterior covariance of "
+		    "%zu nodes is not positive definite even with a jitter of "
+		    "%g sigma2", nf, JITTER_MAX);
+	return RQ_OK;
+}
+
+static void
+draw_dense(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
+{
+	size_t nf = s->nf;
+
+	rng_normal_fill(seed, index, 0, nf, w->w);
+	memcpy(w->f, w->w, nf * sizeof *w->f);
+	cblas_dtrmv(CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit,
+	    (int)nf, s->Lp, (int)nf, w->f, 1);
+	cblas_daxpy((int)nf, 1.0, s->mu, 1, w->f, 1);
+}
+
+/* ---------------------------------------------------------------- */
+/* fft: circulant embedding */
+
+/* Smallest even n >= want whose prime factors are 2, 3, 5, 7 (FFTW's
+ * fast sizes). */
+static size_t
+fft_size(size_t want)
+{
+	size_t n;
+
+	if (want <= 2)
+		return 2;
+	for (n = want + (want & 1);; n += 2) {
+		size_t r = n;
+		while (r % 2 == 0)
+			r /= 2;
+		while (r % 3 == 0)
+			r /= 3;
+		while (r % 5 == 0)
+			r /= 5;
+		while (r % 7 == 0)
+			r /= 7;
+		if (r == 1)
+			return n;
+	}
+}
+
+/* Places the data on the lattice of the grid: 0 and s->cnx .. filled,
+ * or 1 when a datum is off the lattice (why into msg). */
+static int
+lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
+{
+	long ilo = 0, ihi = (long)s->g.nx - 1, jlo = 0, jhi = 0;
+	size_t i;
+
+	if (s->dim == 2)
+		jhi = (long)s->g.ny - 1;
+	for (i = 0; i < s->n; i++) {
+		const double *x = s->xd + i * s->dim;
+		double p = (x[0] - s->g.x0) / s->g.dx, q = 0;
+		if (fabs(p - nearbyint(p)) > LATTICE_SNAP || fabs(p) > 1e15) {
+			snprintf(msg, msglen, "datum %zu (x = %.10g) is not on the "
+			    "grid lattice x0 + i dx", i + 1, x[0]);
+			return 1;
+		}
+		di[i] = (long)nearbyint(p);
+		if (s->dim == 2) {
+			q = (x[1] - s->g.y0) / s->g.dy;
+			if (fabs(q - nearbyint(q)) > LATTICE_SNAP ||
+			    fabs(q) > 1e15) {
+				snprintf(msg, msglen, "datum %zu (y = %.10g) is not "
+				    "on the grid lattice y0 + j dy", i + 1, x[1]);
+				return 1;
+			}
+			dj[i] = (long)nearbyint(q);
+		} else
+			dj[i] = 0;
+		if (di[i] < ilo)
+			ilo = di[i];
+		if (di[i] > ihi)
+			ihi = di[i];
+		if (dj[i] < jlo)
+			jlo = dj[i];
+		if (dj[i] > jhi)
+			jhi = dj[i];
+	}
+	s->cnx = (size_t)(ihi - ilo + 1);
+	s->cny = (size_t)(jhi - jlo + 1);
+	s->ox = (size_t)-ilo;
+	s->oy = (size_t)-jlo;
+	for (i = 0; i < s->n; i++) {
+		di[i] -= ilo;
+		dj[i] -= jlo;
+	}
+	return 0;
+}
+
+/* Bytes of the fft plan for an mx x my padding. */
+static double
+fft_mem(const grf_sampler *s, size_t mx, size_t my)
+{
+	double M = (double)mx * (double)my;
+	double half = (double)(mx / 2 + 1) * (double)(my / 2 + 1);
+	double wsb = M * 8 + (double)mx * (double)(my / 2 + 1) * 16 +
+	    (double)s->nf * 8 + (double)s->n * 8;
+	int T = s->o.threads > 1 ? s->o.threads : 1;
+
+	if (T > 1)
+		wsb += (double)s->g.nx * (double)s->g.ny * 4;
+	return 2 * half * 8 + (double)s->n * (double)s->n * 8 + T * wsb;
+}
+
+/* The eigenvalues of the embedding on mx x my (even or 1): c on the
+ * half grid hx x hy, then a DCT-I per dimension of size > 1, which is
+ * the DFT of the even extension (FFTW REDFT00).  Fills s->sq with
+ * lambda (not yet rooted); returns the minimum / maximum ratio and the
+ * clipped mass fraction. */
+static int
+embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
+    double *clip, rq_err *e)
+{
+	size_t hx = mx > 1 ? mx / 2 + 1 : 1, hy = my > 1 ? my / 2 + 1 : 1;
+	size_t i, j;
+	double *c, lmax = 0, lmin = 0, neg = 0, tot = 0;
+	int sep = grf_kernel_separable(s->k.kind);
+	fftw_plan p;
+	fftw_r2r_kind kinds[2] = { FFTW_REDFT00, FFTW_REDFT00 };
+	int dims[2], rank = 0;
+
+	c = fftw_malloc(hx * hy * sizeof *c);
+	if (!c)
+		return oom(e);
+	if (sep) {
+		/* sigma2 prod_d k_d(delta_d) */
+		double *fy = malloc(hy * sizeof *fy);
+		if (!fy) {
+			fftw_free(c);
+			return oom(e);
+		}
+		for (j = 0; j < hy; j++)
+			fy[j] = s->dim == 2 ? grf_kernel_factor(&s->k, 1,
+			    (double)j * s->g.dy, NULL) : 1;
+		for (i = 0; i < hx; i++) {
+			double fx = s->k.sigma2 * grf_kernel_factor(&s->k, 0,
+			    (double)i * s->g.dx, NULL);
+			for (j = 0; j < hy; j++)
+				c[i * hy + j] = fx * fy[j];
+		}
+		free(fy);
+	} else {
+		double x0[GRF_MAX_DIM] = { 0 }, x[GRF_MAX_DIM] = { 0 };
+		for (i = 0; i < hx; i++)
+			for (j = 0; j < hy; j++) {
+				x[0] = (double)i * s->g.dx;
+				if (s->dim == 2)
+					x[1] = (double)j * s->g.dy;
+				c[i * hy + j] = grf_kernel_eval(&s->k, x, x0,
+				    NULL);
+			}
+	}
+	if (hx > 1)
+		dims[rank++] = (int)hx;
+	if (hy > 1)
+		dims[rank++] = (int)hy;
+	if (rank > 0) {
+		p = fftw_plan_r2r(rank, dims, c, c, kinds, FFTW_ESTIMATE);
+		if (!p) {
+			fftw_free(c);
+			return rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan a "
+			    "%zu x %zu DCT", hx, hy);
+		}
+		fftw_execute(p);
+		fftw_destroy_plan(p);
+	}
+	for (i = 0; i < hx; i++) {
+		double wx = (i == 0 || 2 * i == mx) ? 1 : 2;
+		for (j = 0; j < hy; j++) {
+			double wy = (j == 0 || 2 * j == my) ? 1 : 2;
+			double l = c[i * hy + j];
+			if (l > lmax)
+				lmax = l;
+			if (l < lmin)
+				lmin = l;
+			tot += wx * wy * fabs(l);
+			if (l < 0)
+				neg += wx * wy * -l;
+		}
+	}
+	fftw_free(s->sq);
+	s->sq = c;
+	*ratio = lmax > 0 ? lmin / lmax : -1;
+	*clip = tot > 0 ? neg / tot : 1;
+	return RQ_OK;
+}
+
+/* Chooses the padding (growing it until the embedding is non-negative
+ * definite), roots the spectrum, places the data and plans the FFTs.
+ * Returns RQ_OK, 1 when the embedding stays indefinite (and !approx;
+ * the figures in s->clipped, s->lam_min), or an error. */
+static int
+setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
+{
+	size_t mx, my, i, j, M;
+	double ratio = 0, clip = 0, grow = 1;
+	int rc, step;
+	double *R;
+	fftw_complex *C;
+
+	for (step = 0;; step++) {
+		mx = s->cnx > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cnx
+		    - 1) * grow)) : 1;
+		my = s->cny > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cny
+		    - 1) * grow)) : 1;
+		if (s->o.max_mem > 0 && fft_mem(s, mx, my) > s->o.max_mem) {
+			if (step == 0) {
+				s->mem = fft_mem(s, mx, my);
+				return rq_err_set(e, RQ_ENOMEM, "fft: the padded "
+				    "grid %zu x %zu needs about %.0f MiB, more "
+				    "than the limit of %.0f MiB (--max-mem)", mx,
+				    my, s->mem / MIB, s->o.max_mem / MIB);
+			}
+			s->mem_bound = 1;
+			break;  /* cannot grow further: judge the last one */
+		}
+		if ((rc = embed_spectrum(s, mx, my, &ratio, &clip, e)))
+			return rc;
+		s->mx = mx;
+		s->my = my;
+		s->steps = step;
+		if (ratio >= -EMBED_ROUNDOFF || step == EMBED_MAX_STEPS)
+			break;
+		grow *= EMBED_GROW;
+	}
+	s->lam_min = ratio;
+	s->clipped = ratio < -EMBED_ROUNDOFF ? clip : 0;
+	if (s->clipped > 0 && !s->o.approx)
+		return 1;
+	mx = s->mx;
+	my = s->my;
+	s->hx = mx > 1 ? mx / 2 + 1 : 1;
+	s->mh = my / 2 + 1;
+	M = mx * my;
+	/* sqrt(lambda) / M: the FFTW transforms are unnormalised */
+	for (i = 0; i < s->hx; i++)
+		for (j = 0; j < s->mh; j++) {
+			double *l = &s->sq[i * s->mh + j];
+			*l = *l > 0 ? sqrt(*l) / (double)M : 0;
+		}
+	s->mem = fft_mem(s, mx, my);
+	if (s->n) {
+		s->dnode = malloc(s->n * sizeof *s->dnode);
+		if (!s->dnode)
+			return oom(e);
+		for (i = 0; i < s->n; i++)
+			s->dnode[i] = (size_t)di[i] * my + (size_t)dj[i];
+	}
+	/* plans on scratch arrays: fftw_malloc aligns every array alike, so
+	 * the plans apply to each workspace (fftw_execute_dft_r2c) */
+	R = fftw_malloc(M * sizeof *R);
+	C = fftw_malloc(mx * s->mh * sizeof *C);
+	if (!R || !C) {
+		fftw_free(R);
+		fftw_free(C);
+		return oom(e);
+	}
+	if (my > 1) {
+		s->fwd = fftw_plan_dft_r2c_2d((int)mx, (int)my, R, C,
+		    FFTW_ESTIMATE);
+		s->bwd = fftw_plan_dft_c2r_2d((int)mx, (int)my, C, R,
+		    FFTW_ESTIMATE);
+	} else {
+		s->fwd = fftw_plan_dft_r2c_1d((int)mx, R, C, FFTW_ESTIMATE);
+		s->bwd = fftw_plan_dft_c2r_1d((int)mx, C, R, FFTW_ESTIMATE);
+	}
+	fftw_free(R);
+	fftw_free(C);
+	if (!s->fwd || !s->bwd)
+		return rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan a %zu x "
+		    "%zu transform", mx, my);
+	return RQ_OK;
+}
+
+/* C *= sqrt(lambda)/M (power 1) or lambda/M (power 2). */
+static void
+fft_scale(const grf_sampler *s, fftw_complex *C, int power)
+{
+	size_t kx, ky, mx = s->mx, mh = s->mh;
+	double M = (double)mx * (double)s->my;
+
+	for (kx = 0; kx < mx; kx++) {
+		size_t h = kx < s->hx ? kx : mx - kx;
+		const double *q = s->sq + h * mh;
+		double *c = (double *)(C + kx * mh); /* re, im pairs */
+		if (power == 1)
+			for (ky = 0; ky < mh; ky++) {
+				c[2 * ky] *= q[ky];
+				c[2 * ky + 1] *= q[ky];
+			}
+		else
+			for (ky = 0; ky < mh; ky++) {
+				double l = q[ky] * q[ky] * M;
+				c[2 * ky] *= l;
+				c[2 * ky + 1] *= l;
+			}
+	}
+}
+
+/* The white noise of realization (seed, index) on the padded grid: grid
+ * node `node` takes normal `node`, every other padded node p normal
+ * GRF_NOISE_PAD + p. */
+static void
+fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index)
+{
+	size_t ix, mx = s->mx, my = s->my, nx = s->g.nx;
+	size_t ny = s->dim == 2 ? s->g.ny : 1;
+
+	for (ix = 0; ix < mx; ix++) {
+		double *row = R + ix * my;
+		uint64_t p0 = GRF_NOISE_PAD + (uint64_t)ix * my;
+		if (ix < s->ox || ix >= s->ox + nx) {
+			rng_normal_fill(seed, index, p0, my, row);
+			continue;
+		}
+		rng_normal_fill(seed, index, p0, s->oy, row);
+		rng_normal_fill(seed, index, (uint64_t)(ix - s->ox) * ny, ny,
+		    row + s->oy);
+		rng_normal_fill(seed, index, p0 + s->oy + ny,
+		    my - s->oy - ny, row + s->oy + ny);
+	}
+}
+
+/* f += the grid part of the padded array R. */
+static void
+fft_gather(const grf_sampler *s, const double *R, double *f)
+{
+	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
+
+	for (ix = 0; ix < s->g.nx; ix++) {
+		const double *row = R + (ix + s->ox) * s->my + s->oy;
+		double *out = f + ix * ny;
+		for (iy = 0; iy < ny; iy++)
+			out[iy] += row[iy];
+	}
+}
+
+/* R = K_PD b as a convolution with the embedding (P the padded grid). */
+static void
+fft_kriging(const grf_sampler *s, ws *w, const double *b)
+{
+	size_t i;
+
+	memset(w->R, 0, s->mx * s->my * sizeof *w->R);
+	for (i = 0; i < s->n; i++)
+		w->R[s->dnode[i]] += b[i];
+	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
+	fft_scale(s, w->C, 2);
+	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
+}
+
+static void
+mean_fill(const grf_sampler *s, double *f)
+{
+	double x[GRF_MAX_DIM];
+	size_t i;
+
+	for (i = 0; i < s->nf; i++) {
+		node_x(s, i, x);
+		f[i] = mean_at(s->m, x);
+	}
+}
+
+static void
+draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
+{
+	size_t i, n = s->n;
+	double sn = sqrt(s->m->nugget);
+
+	fft_noise(s, w->R, seed, index);
+	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
+	fft_scale(s, w->C, 1);
+	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
+	mean_fill(s, w->f);
+	fft_gather(s, w->R, w->f);
+	if (n == 0)
+		return;
+	/* kriging the residual: b = alpha - (K_DD + nugget I)^-1 (f_u,D +
+	 * eps), f += K_GD b */
+	for (i = 0; i < n; i++)
+		w->zd[i] = w->R[s->dnode[i]] + sn * rng_normal_at(seed, index,
+		    GRF_NOISE_DATA + i);
+	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
+	    (lapack_int)n, w->zd, (lapack_int)n);
+	for (i = 0; i < n; i++)
+		w->zd[i] = s->alpha[i] - w->zd[i];
+	fft_kriging(s, w, w->zd);
+	fft_gather(s, w->R, w->f);
+}
+
+/* ---------------------------------------------------------------- */
+
+static void
+ws_free(ws *w)
+{
+	if (!w)
+		return;
+	fftw_free(w->R);
+	fftw_free(w->C);
+	free(w->f);
+	free(w->zd);
+	free(w->w);
+	free(w->buf);
+	free(w);
+}
+
+static int
+ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
+{
+	ws *w = calloc(1, sizeof *w);
+
+	*out = NULL;
+	if (!w)
+		return oom(e);
+	w->f = malloc(s->nf * sizeof *w->f);
+	w->zd = malloc((s->n ? s->n : 1) * sizeof *w->zd);
+	if (!w->f || !w->zd)
+		goto fail;
+	if (s->method == GRF_METHOD_FFT) {
+		w->R = fftw_malloc(s->mx * s->my * sizeof *w->R);
+		w->C = fftw_malloc(s->mx * s->mh * sizeof *w->C);
+		if (!w->R || !w->C)
+			goto fail;
+	} else if (!(w->w = malloc(s->nf * sizeof *w->w)))
+		goto fail;
+	if (with_buf && !(w->buf = malloc(s->g.nx * s->g.ny * sizeof
+	    *w->buf)))
+		goto fail;
+	*out = w;
+	return RQ_OK;
+fail:
+	ws_free(w);
+	return oom(e);
+}
+
+/* The realization into w->f (nf field values). */
+static void
+draw(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
+{
+	size_t i;
+
+	if (s->method == GRF_METHOD_FFT)
+		draw_fft(s, w, seed, index);
+	else
+		draw_dense(s, w, seed, index);
+	if (s->o.with_noise && s->m->nugget > 0) {
+		double sn = sqrt(s->m->nugget);
+		for (i = 0; i < s->nf; i++)
+			w->f[i] += sn * rng_normal_at(seed, index,
+			    GRF_NOISE_NUGGET + i);
+	}
+}
+
+/* Field values to the nx ny grid (a profile repeated across y). */
+static void
+spread(const grf_sampler *s, const double *f, size_t ix, double *dst)
+{
+	size_t iy, ny = s->g.ny;
+
+	if (s->dim == 1)
+		for (iy = 0; iy < ny; iy++)
+			dst[iy] = f[ix];
+	else
+		memcpy(dst, f + ix * ny, ny * sizeof *dst);
+}
+
+/* ---------------------------------------------------------------- */
+
+static double
+dense_mem(const grf_sampler *s)
+{
+	double nf = (double)s->nf, n = (double)s->n;
+	int T = s->o.threads > 1 ? s->o.threads : 1;
+	double wsb = 3 * nf * 8 + n * 8;
+
+	if (T > 1)
+		wsb += (double)s->g.nx * (double)s->g.ny * 4;
+	return nf * nf * 8 + n * nf * 8 + n * n * 8 + 2 * nf * 8 + T * wsb;
+}
+
+static int
+plan_dense(grf_sampler *s, const char *why, rq_err *e)
+{
+	s->method = GRF_METHOD_DENSE;
+	if (s->nf > GRF_DENSE_MAX_NODES)
+		return rq_err_set(e, RQ_EARG, "%s: the grid has %zu nodes, more "
+		    "than the dense method's limit of %d", why, s->nf,
+		    GRF_DENSE_MAX_NODES);
+	s->mem = dense_mem(s);
+	if (s->o.max_mem > 0 && s->mem > s->o.max_mem)
+		return rq_err_set(e, RQ_ENOMEM, "dense: %zu nodes need about "
+		    "%.0f MiB, more than the limit of %.0f MiB (--max-mem)",
+		    s->nf, s->mem / MIB, s->o.max_mem / MIB);
+	snprintf(s->reason, sizeof s->reason, "%s", why);
+	return RQ_OK;
+}
+
+int
+grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
+    const grf_sample_opts *o, rq_err *e)
+{
+	grf_sampler *s;
+	long *di = NULL, *dj = NULL;
+	char why[256] = "";
+	int rc, stationary, on_lattice = 1;
+	const char *kname;
+
+	*out = NULL;
+	if (g->nx < 1 || g->ny < 1 || !(g->dx > 0) || !(g->dy > 0))
+		return rq_err_set(e, RQ_EARG, "empty grid");
+	if (m->dim != 1 && m->dim != 2)
+		return rq_err_set(e, RQ_EARG, "the model has %d input "
+		    "dimensions; grf-sample takes 1 (profile) or 2", m->dim);
+	if ((double)g->nx * (double)g->ny >= (double)GRF_NOISE_EXTRA)
+		return rq_err_set(e, RQ_EARG, "the grid has more than 2^48 "
+		    "nodes");
+	if (!(s = calloc(1, sizeof *s)))
+		return oom(e);
+	s->m = m;
+	s->g = *g;
+	s->o = *o;
+	s->dim = m->dim;
+	s->nf = s->dim == 2 ? g->nx * g->ny : g->nx;
+	grf_model_kernel(m, &s->k);
+	s->n = o->prior ? 0 : m->data.n;
+	s->xd = m->data.x;
+	kname = grf_kind_name(m->kind);
+	stationary = grf_kernel_stationary(m->kind);
+
+	if (s->n > 0) {
+		double dm = (double)s->n * (double)s->n * 8;
+		if (o->max_mem > 0 && dm > o->max_mem) {
+			rc = rq_err_set(e, RQ_ENOMEM, "the %zu data need about "
+			    "%.0f MiB for K_DD, more than the limit of %.0f MiB "
+			    "(--max-mem)", s->n, dm / MIB, o->max_mem / MIB);
+			goto fail;
+		}
+		if ((rc = setup_data(s, e)))
+			goto fail;
+		di = malloc(s->n * sizeof *di);
+		dj = malloc(s->n * sizeof *dj);
+		if (!di || !dj) {
+			rc = oom(e);
+			goto fail;
+		}
+	}
+	if (stationary)
+		on_lattice = !lattice(s, di, dj, why, sizeof why);
+
+	switch (o->method) {
+	case GRF_METHOD_DENSE:
+		rc = plan_dense(s, "dense (asked for)", e);
+		if (rc == RQ_OK)
+			rc = setup_dense(s, e);
+		break;
+	case GRF_METHOD_FFT:
+		if (!stationary) {
+			rc = rq_err_set(e, RQ_EARG, "fft: the %s kernel is not "
+			    "stationary; use dense", kname);
+			break;
+		}
+		if (!on_lattice) {
+			rc = rq_err_set(e, RQ_EARG, "fft: %s; conditioning needs "
+			    "the data on the lattice (choose -R/-I so that they "
+			    "are, or use dense)", why);
+			break;
+		}
+		s->method = GRF_METHOD_FFT;
+		rc = setup_fft(s, di, dj, e);
+		if (rc == 1)
+			rc = rq_err_set(e, RQ_ECOMPUTE, "fft: the circulant "
+			    "embedding of the %s kernel is not non-negative "
+			    "definite even padded to %zu x %zu (smallest "
+			    "eigenvalue %.3g of the largest; clipping would drop "
+			    "%.3g of the eigenvalue mass%s); --approx accepts that",
+			    kname, s->mx, s->my, s->lam_min, s->clipped,
+			    s->mem_bound ? "; the padding was limited by "
+			    "--max-mem" : "");
+		else if (rc == RQ_OK)
+			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
+			    "circulant embedding %zu x %zu%s", s->mx, s->my,
+			    s->clipped > 0 ? ", clipped" : "");
+		break;
+	default: /* auto */
+		if (!stationary) {
+			snprintf(why, sizeof why, "dense: the %s kernel is "
+			    "nonstationary", kname);
+			rc = plan_dense(s, why, e);
+			if (rc == RQ_OK)
+				rc = setup_dense(s, e);
+			break;
+		}
+		if (!on_lattice) {
+			char w2[320];
+			snprintf(w2, sizeof w2, "dense: %s, so fft cannot "
+			    "condition on it", why);
+			snprintf(why, sizeof why, "%.250s", w2);
+			rc = plan_dense(s, why, e);
+			if (rc == RQ_OK)
+				rc = setup_dense(s, e);
+			break;
+		}
+		s->method = GRF_METHOD_FFT;
+		rc = setup_fft(s, di, dj, e);
+		if (rc == RQ_OK) {
+			snprintf(s->reason, sizeof s->reason, "fft: stationary "
+			    "%s kernel%s, circulant embedding %zu x %zu "
+			    "non-negative definite%s", kname, s->n ?
+			    " with the data on the grid lattice" : "", s->mx,
+			    s->my, s->clipped > 0 ? " after clipping (--approx)"
+			    : "");
+		} else if (rc == 1) {
+			snprintf(why, sizeof why, "dense: the circulant embedding "
+			    "of the %s kernel is indefinite even padded to %zu x "
+			    "%zu (clipping would drop %.3g of the eigenvalue "
+			    "mass)", kname, s->mx, s->my, s->clipped);
+			fftw_free(s->sq);
+			s->sq = NULL;
+			rc = plan_dense(s, why, e);
+			if (rc == RQ_EARG)
+				rq_err_prefix(e, "(--approx accepts the clipped "
+				    "embedding) ");
+			if (rc == RQ_OK)
+				rc = setup_dense(s, e);
+		}
+	}
+	if (rc)
+		goto fail;
+	free(di);
+	free(dj);
+	*out = s;
+	return RQ_OK;
+fail:
+	free(di);
+	free(dj);
+	grf_sampler_free(s);
+	return rc;
+}
+
+void
+grf_sampler_free(grf_sampler *s)
+{
+	if (!s)
+		return;
+	free(s->Ld);
+	free(s->alpha);
+	free(s->mu);
+	free(s->var);
+	free(s->Lp);
+	fftw_free(s->sq);
+	free(s->dnode);
+	if (s->fwd)
+		fftw_destroy_plan(s->fwd);
+	if (s->bwd)
+		fftw_destroy_plan(s->bwd);
+	free(s);
+}
+
+grf_method
+grf_sampler_method(const grf_sampler *s)
+{
+	return s->method;
+}
+
+const char *
+grf_sampler_reason(const grf_sampler *s)
+{
+	return s->reason;
+}
+
+double
+grf_sampler_mem(const grf_sampler *s)
+{
+	return s->mem;
+}
+
+int
+grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e)
+{
+	int rc;
+
+	if ((rc = kv_set(meta, "method", grf_method_name(s->method), e)) ||
+	    (rc = kv_set(meta, "method_reason", s->reason, e)) ||
+	    (rc = kv_setf(meta, e, "conditioning_data", "%zu", s->n)))
+		return rc;
+	if (s->jitter_d > 0 && (rc = kv_setf(meta, e, "data_jitter", "%.3g",
+	    s->jitter_d)))
+		return rc;
+	if (s->method == GRF_METHOD_FFT) {
+		if ((rc = kv_setf(meta, e, "embedding", "%zu x %zu", s->mx,
+		    s->my)))
+			return rc;
+		if (s->clipped > 0 && (rc = kv_setf(meta, e,
+		    "embedding_clipped_mass", "%.6g", s->clipped)))
+			return rc;
+	} else if (s->jitter_p > 0 && (rc = kv_setf(meta, e, "jitter",
+	    "%.3g", s->jitter_p)))
+		return rc;
+	return RQ_OK;
+}
+
+int
+grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
+{
+	double *f;
+	size_t ix;
+
+	if (!(f = malloc(s->nf * sizeof *f)))
+		return oom(e);
+	if (s->method == GRF_METHOD_DENSE) {
+		memcpy(f, s->mu, s->nf * sizeof *f);
+	} else {
+		mean_fill(s, f);
+		if (s->n) {
+			ws *w;
+			int rc = ws_new(s, 0, &w, e);
+			if (rc) {
+				free(f);
+				return rc;
+			}
+			fft_kriging(s, w, s->alpha);
+			fft_gather(s, w->R, f);
+			ws_free(w);
+		}
+	}
+	for (ix = 0; ix < s->g.nx; ix++)
+		spread(s, f, ix, out + ix * s->g.ny);
+	free(f);
+	return RQ_OK;
+}
+
+int
+grf_sampler_std(const grf_sampler *s, double *out, rq_err *e)
+{
+	double *v, *B = NULL, x[GRF_MAX_DIM];
+	size_t i, j, ix, n = s->n, nf = s->nf;
+	double nug = s->o.with_noise ? s->m->nugget : 0;
+
+	if (!(v = malloc(nf * sizeof *v)))
+		return oom(e);
+	if (s->method == GRF_METHOD_DENSE) {
+		memcpy(v, s->var, nf * sizeof *v);
+	} else {
+		for (i = 0; i < nf; i++) {
+			node_x(s, i, x);
+			v[i] = grf_kernel_eval(&s->k, x, x, NULL);
+		}
+		/* var_i = k(x_i, x_i) - |L^-1 k_D(x_i)|^2, blocks of nodes */
+		if (n && !(B = malloc(n * STD_BLOCK * sizeof *B))) {
+			free(v);
+			return oom(e);
+		}
+		for (i = 0; n && i < nf; i += STD_BLOCK) {
+			size_t b = nf - i < STD_BLOCK ? nf - i : STD_BLOCK, q;
+			for (q = 0; q < b; q++) {
+				node_x(s, i + q, x);
+				for (j = 0; j < n; j++)
+					B[j + q * n] = grf_kernel_eval(&s->k,
+					    s->xd + j * s->dim, x, NULL);
+			}
+			cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower,
+			    CblasNoTrans, CblasNonUnit, (int)n, (int)b, 1.0,
+			    s->Ld, (int)n, B, (int)n);
+			for (q = 0; q < b; q++)
+				v[i + q] -= cblas_ddot((int)n, B + q * n, 1,
+				    B + q * n, 1);
+		}
+		free(B);
+	}
+	for (i = 0; i < nf; i++)
+		v[i] = sqrt((v[i] > 0 ? v[i] : 0) + nug);
+	for (ix = 0; ix < s->g.nx; ix++)
+		spread(s, v, ix, out + ix * s->g.ny);
+	free(v);
+	return RQ_OK;
+}
+
+int
+grf_sample_one(const grf_sampler *s, uint64_t seed, uint64_t index,
+    double *out, rq_err *e)
+{
+	ws *w;
+	size_t ix;
+	int rc;
+
+	if ((rc = ws_new(s, 0, &w, e)))
+		return rc;
+	draw(s, w, seed, index);
+	for (ix = 0; ix < s->g.nx; ix++)
+		spread(s, w->f, ix, out + ix * s->g.ny);
+	ws_free(w);
+	return RQ_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* runs */
+
+typedef struct job {
+	const grf_sampler *s;
+	ws *w;
+	uint64_t seed, index;
+} job;
+
+static void *
+job_run(void *arg)
+{
+	job *j = arg;
+	const grf_sampler *s = j->s;
+	size_t ix, iy, ny = s->g.ny;
+
+	draw(s, j->w, j->seed, j->index);
+	for (ix = 0; ix < s->g.nx; ix++)
+		for (iy = 0; iy < ny; iy++)
+			j->w->buf[ix * ny + iy] = (float)(s->dim == 1 ?
+			    j->w->f[ix] : j->w->f[ix * ny + iy]);
+	return NULL;
+}
+
+int
+grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
+    size_t count, int threads, grf_slice_fn fn, void *ctx, rq_err *e)
+{
+	size_t k, t, ix, iy, ny = s->g.ny;
+	int rc = RQ_OK;
+
+	if (threads < 1)
+		threads = 1;
+	if ((size_t)threads > count)
+		threads = count ? (int)count : 1;
+	if (threads == 1) {
+		ws *w;
+		float *slice = malloc(ny * sizeof *slice);
+		double *d = malloc(ny * sizeof *d);
+		if (!slice || !d || (rc = ws_new(s, 0, &w, e))) {
+			free(slice);
+			free(d);
+			return rc ? rc : oom(e);
+		}
+		for (k = 0; k < count && rc == RQ_OK; k++) {
+			draw(s, w, seed, index0 + k);
+			for (ix = 0; ix < s->g.nx && rc == RQ_OK; ix++) {
+				spread(s, w->f, ix, d);
+				for (iy = 0; iy < ny; iy++)
+					slice[iy] = (float)d[iy];
+				rc = fn(ctx, k, ix, slice, e);
+			}
+		}
+		ws_free(w);
+		free(slice);
+		free(d);
+		return rc;
+	}
+	{
+		job *jobs = calloc((size_t)threads, sizeof *jobs);
+		pthread_t *tid = calloc((size_t)threads, sizeof *tid);
+		if (!jobs || !tid) {
+			free(jobs);
+			free(tid);
+			return oom(e);
+		}
+		for (t = 0; t < (size_t)threads && rc == RQ_OK; t++) {
+			jobs[t].s = s;
+			jobs[t].seed = seed;
+			rc = ws_new(s, 1, &jobs[t].w, e);
+		}
+		for (k = 0; k < count && rc == RQ_OK; k += (size_t)threads) {
+			size_t nb = count - k < (size_t)threads ? count - k :
+			    (size_t)threads, started = 0;
+			for (t = 0; t < nb; t++) {
+				jobs[t].index = index0 + k + t;
+				if (pthread_create(&tid[t], NULL, job_run,
+				    &jobs[t]) != 0) {
+					rc = rq_err_set(e, RQ_ENOMEM, "cannot "
+					    "start a thread");
+					break;
+				}
+				started++;
+			}
+			for (t = 0; t < started; t++)
+				pthread_join(tid[t], NULL);
+			for (t = 0; t < nb && rc == RQ_OK; t++)
+				for (ix = 0; ix < s->g.nx && rc == RQ_OK; ix++)
+					rc = fn(ctx, k + t, ix, jobs[t].w->buf +
+					    ix * ny, e);
+		}
+		for (t = 0; t < (size_t)threads; t++)
+			ws_free(jobs[t].w);
+		free(jobs);
+		free(tid);
+	}
+	return rc;
+}

@@ -1,0 +1,136 @@
+/*
+ * grf_sample.h — realizations, posterior mean and pointwise standard
+ * deviation of a grf-model's Gaussian random field on a regular grid,
+ * conditioned on the model's data (Rasmussen & Williams, "Gaussian
+ * Processes for Machine Learning", 2006, eq. 2.23-2.24).
+ *
+ * Model (grf_lik.h): y = m(x) + f(x) + eps, f ~ GP(0, k), eps ~ N(0,
+ * nugget); the mean coefficients beta of the model are taken as known.
+ * The road surface is z = m + f (the latent field, not the noisy y);
+ * with_noise adds eps for those who want y.
+ *
+ * Grid: node (ix, iy) at x = x0 + ix dx, y = y0 + iy dy, in x-major order
+ * node = ix ny + iy, so that x-slices come out in rgrd order.  A 1-D
+ * (profile) model is a field of x alone: its nodes are ix < nx and every
+ * lateral node of a slice carries the same value.
+ *
+ * Methods (all exact):
+ *   dense   Cholesky of the posterior covariance on the grid: O(N^3),
+ *           memory N^2 doubles; the reference, and the method for the
+ *           nonstationary nn kernels.
+ *   fft     circulant embedding of the stationary kernel on a padded
+ *           grid (Dietrich & Newsam, SIAM J. Sci. Comput. 18, 1997; Wood
+ *           & Chan, J. Comput. Graph. Stat. 3, 1994): z = C^1/2 w, C^1/2
+ *           applied by FFT (the symmetric square root, so that the white
+ *           noise w lives on the grid nodes).  Conditioning by kriging
+ *           the residual (Matheron's rule; Hoffman & Ribak, ApJ 380,
+ *           1991): f = f_u + K_GD (K_DD + nugget I)^-1 (y - m_D - f_u,D -
+ *           eps), with f_u drawn jointly at the grid and the data, which
+ *           must lie on the grid lattice; K_GD times a vector is an FFT
+ *           convolution with the same embedding, so a realization costs
+ *           four FFTs of the padded grid plus O(n^2).
+ *
+ * Common random numbers: the white noise at grid node `node` of
+ * realization `index` is rng_normal_at(seed, index, node) for every
+ * method; other noise (padding of the embedding, the data's fresh
+ * measurement noise, with_noise) comes from the counters at and above
+ * GRF_NOISE_EXTRA, so an SE and an OU ensemble of one seed share their
+ * noise run by run, and a realization depends only on (seed, index).
+ */
+#ifndef RQ_GRF_SAMPLE_H
+#define RQ_GRF_SAMPLE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "err.h"
+#include "grf_model.h"
+#include "kv.h"
+
+/* Counter layout of a realization's normals (stream = index). */
+#define GRF_NOISE_EXTRA ((uint64_t)1 << 48)          /* first extra one */
+#define GRF_NOISE_PAD GRF_NOISE_EXTRA                /* + padded node */
+#define GRF_NOISE_DATA ((uint64_t)2 << 48)           /* + data point */
+#define GRF_NOISE_NUGGET ((uint64_t)3 << 48)         /* + grid node */
+
+/* Largest grid (field nodes) the dense method takes: its covariance is
+ * N^2 doubles (288 MB here) and its factorisation N^3/3 flops. */
+#define GRF_DENSE_MAX_NODES 6000
+
+typedef enum grf_method {
+	GRF_METHOD_AUTO,
+	GRF_METHOD_DENSE,
+	GRF_METHOD_FFT,
+	GRF_NMETHODS
+} grf_method;
+
+/* "auto", "dense", "fft"; parse returns -1 for an unknown name. */
+const char *grf_method_name(grf_method m);
+int grf_method_parse(const char *name);
+
+typedef struct grf_grid {
+	double x0, y0;   /* first node, m */
+	double dx, dy;   /* spacing, m, > 0 */
+	size_t nx, ny;   /* nodes, >= 1 */
+} grf_grid;
+
+typedef struct grf_sample_opts {
+	grf_method method;
+	int prior;        /* ignore the model's data */
+	int with_noise;   /* draws (and std) of y = z + eps */
+	int approx;       /* fft: clip a negative embedding, record it */
+	int draws;        /* set up for draws (else mean/std only) */
+	int threads;      /* realizations at a time (memory estimate) */
+	double max_mem;   /* bytes the set-up may use; 0: no limit */
+} grf_sample_opts;
+
+typedef struct grf_sampler grf_sampler;
+
+/* Plans sampling model m (which must outlive the sampler) on grid g:
+ * picks the method (auto: fft for stationary kernels when the data lie
+ * on the grid lattice and the embedding is non-negative definite, else
+ * dense within GRF_DENSE_MAX_NODES), estimates its memory and refuses
+ * (RQ_ENOMEM, with the estimate) what exceeds o->max_mem, factors K_DD
+ * once, and builds the method's factor or spectrum.  RQ_EARG for a
+ * method that does not apply (with the reason), RQ_ECOMPUTE when a
+ * factorisation fails.  Free with grf_sampler_free. */
+int grf_sampler_new(grf_sampler **out, const grf_model *m,
+    const grf_grid *g, const grf_sample_opts *o, rq_err *e);
+void grf_sampler_free(grf_sampler *s);
+
+grf_method grf_sampler_method(const grf_sampler *s);
+/* Why the method was chosen (one line of text, owned by s). */
+const char *grf_sampler_reason(const grf_sampler *s);
+/* The set-up's memory estimate, bytes (what max_mem is checked against:
+ * the sampler plus one workspace). */
+double grf_sampler_mem(const grf_sampler *s);
+/* Adds the plan's provenance to meta: method, method_reason, and for fft
+ * the embedding size and any clipped eigenvalue mass, for dense the
+ * jitter. */
+int grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e);
+
+/* Posterior mean of z (prior: m) at every grid node, nx ny doubles in
+ * node order (a 1-D model's value repeated across y). */
+int grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e);
+/* Pointwise posterior standard deviation of z (with_noise: of y), as
+ * grf_sampler_mean.  Cost O(N n^2) with n data. */
+int grf_sampler_std(const grf_sampler *s, double *out, rq_err *e);
+
+/* Receives slice ix (ny values) of realization number k of a
+ * grf_sample_run call; returns RQ_OK or a status that stops the run. */
+typedef int (*grf_slice_fn)(void *ctx, size_t k, size_t ix,
+    const float *slice, rq_err *e);
+
+/* Realizations index0 .. index0 + count - 1 of seed, handed to fn slice
+ * by slice in order (realization by realization, x-slices in order).
+ * threads > 1 computes that many realizations at a time (one workspace
+ * and one nx ny float buffer each); the result does not depend on
+ * threads.  With threads = 1 nothing but the workspace is held. */
+int grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
+    size_t count, int threads, grf_slice_fn fn, void *ctx, rq_err *e);
+
+/* One realization into out (nx ny doubles, node order). */
+int grf_sample_one(const grf_sampler *s, uint64_t seed, uint64_t index,
+    double *out, rq_err *e);
+
+#endif

@@ -1,0 +1,107 @@
+# grf-sample end to end: rgrd frames that road-to-rgr reads, the
+# determinism promises byte for byte (-n against --index, -j 1 against
+# -j 2, realization 7 whatever -n), the metadata, the model on standard
+# input (grf-fit | grf-sample), the kriging map at the data, and the
+# failure paths: bad usage (2), bad data (1), refusals with the reason,
+# no partial -o file, /dev/full.  (The numerics are checked against
+# references in tests/unit/t_grf_sample.c.)
+. "$RQ_TOP/tests/cli/lib.sh"
+S=grf-sample
+R=road-to-rgr
+
+# a 2-D se model with a constant mean and six data on the 0.1 m lattice
+cat > se.grf <<'EOF'
+# format = grf-model 1
+# kernel = se
+# dims = 2
+# mean = const
+# beta = 0.5
+# sigma2 = 0.04
+# ell = 0.3,0.2
+# nugget = 1e-6
+x,y,z
+0.2,0,0.61
+0.5,0.1,0.42
+0.9,-0.2,0.55
+1.3,0.2,0.3
+1.6,0,0.48
+1.9,-0.1,0.7
+EOF
+sed -e 's/kernel = se/kernel = nn/' -e 's/^# ell = .*/# nn_sigma = 0.5,0.4,0.3/' se.grf > nn.grf
+G="-R 0/2/-0.3/0.3 -I 0.1/0.05"   # 21 x 13 nodes
+
+# --- output --------------------------------------------------------------
+check "draws: 3 frames" $S -m se.grf $G -n 3 -s 4 -o a.rgrd
+$R -i all -f xyz a.rgrd > a.csv
+check "road-to-rgr reads them: 3 x 21 x 13 nodes" test "$(grep -vc '^#\|^frame' a.csv)" -eq $((3 * 21 * 13))
+$R -i 2 -f xyz a.rgrd > a2.csv
+for k in 'seed = 4' 'index = 2' 'method = fft' 'model_digest = [0-9a-f]{16}' 'method_reason = fft: stationary se kernel' 'content = posterior draw' 'embedding = '; do
+	check "metadata: $k" grep -Eq "^# $k" a2.csv
+done
+check "the header carries index and seed" sh -c "$R -i 2 -f xyz a.rgrd | grep -q '^# index = 2'"
+$S -v -m se.grf $G -o /dev/null 2> v.txt
+check "-v says the method and why" grep -q 'method fft (fft: stationary se kernel with the data on the grid lattice' v.txt
+
+# --- determinism ---------------------------------------------------------
+for m in fft dense; do
+	$S -m se.grf $G -n 10 -s 77 --method $m -o n10.$m.rgrd
+	: > one.$m.rgrd
+	for i in 0 1 2 3 4 5 6 7 8 9; do
+		$S -m se.grf $G -n 1 --index $i -s 77 --method $m >> one.$m.rgrd
+	done
+	check "$m: -n 10 = ten calls --index 0..9 -n 1, byte for byte" cmp -s n10.$m.rgrd one.$m.rgrd
+	$S -m se.grf $G -n 10 -s 77 --method $m -j 2 -o j2.$m.rgrd
+	check "$m: -j 2 = -j 1, byte for byte" cmp -s n10.$m.rgrd j2.$m.rgrd
+	$S -m se.grf $G -n 14 -s 77 --method $m -j 2 | $R -i 7 -f rgrd > r7a.rgrd
+	$R -i 7 -f rgrd n10.$m.rgrd > r7b.rgrd
+	check "$m: realization 7 does not change when -n grows" cmp -s r7a.rgrd r7b.rgrd
+done
+$S -m se.grf $G -s 78 -o other.rgrd
+check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
+
+# --- the model on standard input ----------------------------------------
+check "model on standard input" sh -c "$S $G < se.grf | $R -f xyz | grep -q '^0,-0.3,'"
+$R -R 730/732/-1.2/1.2 -I 0.1/1.2 -f xyz -o meas.csv "$BB"
+check "grf-fit m.csv | grf-sample -R ... -I ..." sh -c "grf-fit --mean const meas.csv 2>/dev/null | $S -R 730/732/-1.2/1.2 -I 0.05/0.1 -n 2 | $R -i 1 -f xyz | grep -q '^# index = 1'"
+
+# --- kriging map: at a datum the mean is the datum (nugget 1e-6), the std
+# about sqrt(nugget); far from the data the std is sigma = 0.2 ---------
+$S -m se.grf $G --mean | $R -f xyz | grep -v '^#' > mean.csv
+$S -m se.grf $G --std | $R -f xyz | grep -v '^#' > std.csv
+check "--mean at the datum (0.9,-0.2) is its value 0.55 (to 1e-4)" \
+	awk -F, 'function a(v) { return v < 0 ? -v : v } a($1 - 0.9) < 1e-9 && a($2 + 0.2) < 1e-9 { found = 1; if (a($3 - 0.55) > 1e-4) exit 1 } END { exit !found }' mean.csv
+check "--std at the datum (0.9,-0.2) is below 1e-3" \
+	awk -F, 'function a(v) { return v < 0 ? -v : v } a($1 - 0.9) < 1e-9 && a($2 + 0.2) < 1e-9 { found = 1; if ($3 > 1e-3) exit 1 } END { exit !found }' std.csv
+check "--std with --prior is sigma = 0.2 everywhere" sh -c "$S -m se.grf $G --std --prior | $R -f xyz | grep -v '^#' | awk -F, 'NR > 1 && (\$3 < 0.19999 || \$3 > 0.20001) { exit 1 }'"
+check "--mean --std: one frame, layers z,std" sh -c "$S -m se.grf $G --mean --std | grep -aq 'layers = z,std'"
+
+# --- methods -------------------------------------------------------------
+check "nn: auto is dense" sh -c "$S -v -m nn.grf $G -o /dev/null 2>&1 | grep -q 'method dense (dense: the nn kernel is nonstationary)'"
+expect 2 'not stationary' "--method fft with nn: exit 2 with the reason" $S -m nn.grf $G --method fft
+expect 2 "more than the dense method's limit of 6000" "nn past the dense limit: exit 2 with the limit" $S -m nn.grf -R 0/10/0/1 -I 0.05/0.02 -o big.rgrd
+check "... and no partial -o file" test ! -e big.rgrd
+expect 1 'MiB, more than the limit of 1 MiB' "--max-mem refuses with the estimate" $S -m se.grf -R 0/50/-2/2 -I 0.01 --max-mem 1M -o big.rgrd
+check "... and no partial -o file" test ! -e big.rgrd
+check "--with-noise" $S -m se.grf $G --with-noise -o noisy.rgrd
+
+# --- bad usage and bad data ----------------------------------------------
+expect 2 '-R xmin/xmax/ymin/ymax is required' "no -R: exit 2" $S -m se.grf -I 0.1
+expect 2 '-I dx\[/dy\] is required' "no -I: exit 2" $S -m se.grf -R 0/1/0/1
+expect 2 '-I: expected dx or dx/dy' "bad -I: exit 2" $S -m se.grf -R 0/1/0/1 -I 0
+expect 2 '--method: expected auto, dense or fft' "bad --method: exit 2" $S -m se.grf $G --method magic
+expect 2 '-n: expected a positive' "-n 0: exit 2" $S -m se.grf $G -n 0
+expect 2 '-j: expected' "-j 0: exit 2" $S -m se.grf $G -j 0
+expect 2 '--max-mem: expected a size' "bad --max-mem: exit 2" $S -m se.grf $G --max-mem lots
+expect 1 'nope.grf' "missing model: exit 1" $S -m nope.grf $G
+sed 's/kernel = se/kernel = wobbly/' se.grf > bad.grf
+expect 1 "bad.grf: unknown kernel 'wobbly'" "bad kernel: exit 1 naming the file" $S -m bad.grf $G -o bad.rgrd
+check "... and no partial -o file" test ! -e bad.rgrd
+head -c 60 se.grf > trunc.grf
+expect 1 'trunc.grf' "truncated model: exit 1 naming the file" $S -m trunc.grf $G -o bad.rgrd
+check "... and no partial -o file" test ! -e bad.rgrd
+if [ -w /dev/full ]; then
+	expect 1 'No space left' "/dev/full: exit 1" $S -m se.grf $G -n 20 -o /dev/full
+else
+	skip "/dev/full not available"
+fi
+finish

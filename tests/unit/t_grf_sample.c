@@ -1,0 +1,688 @@
+/*
+ * t_grf_sample — the posterior sampler against references outside it:
+ *   - the posterior mean (kriging map) against an independent dense
+ *     solve (dposv on the full matrices, R&W eq. 2.23) and against
+ *     scikit-learn's GaussianProcessRegressor.predict with the same
+ *     hyper-parameters, to 1e-8 relative;
+ *   - Monte Carlo: 1e4 draws (dense and fft, prior and conditional) whose
+ *     empirical mean and covariance match the exact posterior (eq. 2.24)
+ *     entry by entry within MC_Z standard errors;
+ *   - the posterior variance at a datum (analytic for one datum), the
+ *     prior variance sigma2;
+ *   - determinism: rng_normal_fill against rng_normal_at, threads 1 = 2,
+ *     realization k independent of how many are drawn;
+ *   - the embedding's failure and --approx, nonstationary kernels, the
+ *     memory refusal.
+ */
+#include <lapacke.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "grf_model.h"
+#include "grf_sample.h"
+#include "rng.h"
+#include "tap.h"
+
+
+/* Relative agreement of means with the references. */
+#define MEAN_RTOL 1e-8
+/* Monte Carlo: draws, and the bound on each entry's |z| (error over its
+ * standard error).  With at most ~600 entries per test, P(max |z| > 5)
+ * < 600 * 5.7e-7 = 3.4e-4 per test for a correct sampler. */
+#define MC_DRAWS 10000
+#define MC_Z 5.0
+
+static void
+model_init(grf_model *m, grf_kind kind, int dim, double sigma2,
+    const double *ell, double nugget)
+{
+	int d;
+
+	memset(m, 0, sizeof *m);
+	m->kind = kind;
+	m->dim = dim;
+	m->par[0] = sigma2;
+	for (d = 0; d < dim; d++)
+		m->par[1 + d] = ell[d];
+	m->nugget = nugget;
+	m->data.dim = dim;
+}
+
+static void
+model_data(grf_model *m, size_t n, const double *x, const double *y)
+{
+	m->data.n = n;
+	m->data.x = malloc(n * m->dim * sizeof(double));
+	m->data.y = malloc(n * sizeof(double));
+	memcpy(m->data.x, x, n * m->dim * sizeof(double));
+	memcpy(m->data.y, y, n * sizeof(double));
+}
+
+static double
+mean_of(const grf_model *m, const double *x)
+{
+	double v = 0;
+	int d;
+
+	if (m->nbeta) {
+		v = m->beta[0];
+		for (d = 1; d < m->nbeta; d++)
+			v += m->beta[d] * x[d - 1];
+	}
+	return v;
+}
+
+static void
+grid_x(const grf_model *m, const grf_grid *g, size_t i, double *x)
+{
+	if (m->dim == 1)
+		x[0] = g->x0 + (double)i * g->dx;
+	else {
+		x[0] = g->x0 + (double)(i / g->ny) * g->dx;
+		x[1] = g->y0 + (double)(i % g->ny) * g->dy;
+	}
+}
+
+/* Independent reference: mean (nf) and covariance (nf x nf) of f | y
+ * by solving (K_DD + nugget I) X = [y - m_D, K_DG] with dposv. */
+static int
+reference(const grf_model *m, const grf_grid *g, int prior, double *mu,
+    double *cov)
+{
+	grf_kernel k;
+	size_t nf = m->dim == 1 ? g->nx : g->nx * g->ny, n = prior ? 0 :
+	    m->data.n, i, j, q;
+	double xi[3], xj[3], *A, *B;
+	int dim = m->dim;
+
+	grf_model_kernel(m, &k);
+	for (i = 0; i < nf; i++) {
+		grid_x(m, g, i, xi);
+		mu[i] = mean_of(m, xi);
+		for (j = 0; j < nf; j++) {
+			grid_x(m, g, j, xj);
+			cov[i + j * nf] = grf_kernel_eval(&k, xi, xj, NULL);
+		}
+	}
+	if (n == 0)
+		return 0;
+	A = malloc(n * n * sizeof *A);
+	B = malloc(n * (nf + 1) * sizeof *B);
+	for (i = 0; i < n; i++) {
+		for (j = 0; j < n; j++)
+			A[i + j * n] = grf_kernel_eval(&k, m->data.x + i * dim,
+			    m->data.x + j * dim, NULL) + (i == j ? m->nugget : 0);
+		B[i] = m->data.y[i] - mean_of(m, m->data.x + i * dim);
+		for (j = 0; j < nf; j++) {
+			grid_x(m, g, j, xj);
+			B[i + (j + 1) * n] = grf_kernel_eval(&k,
+			    m->data.x + i * dim, xj, NULL);
+		}
+	}
+	/* keep K_DG for the products */
+	{
+		double *KDG = malloc(n * nf * sizeof *KDG);
+		memcpy(KDG, B + n, n * nf * sizeof *KDG);
+		if (LAPACKE_dposv(LAPACK_COL_MAJOR, 'U', (lapack_int)n,
+		    (lapack_int)(nf + 1), A, (lapack_int)n, B, (lapack_int)n))
+			return -1;
+		for (j = 0; j < nf; j++) {
+			for (q = 0; q < n; q++)
+				mu[j] += KDG[q + j * n] * B[q];
+			for (i = 0; i < nf; i++) {
+				double t = 0;
+				for (q = 0; q < n; q++)
+					t += KDG[q + i * n] * B[q + (j + 1) * n];
+				cov[i + j * nf] -= t;
+			}
+		}
+		free(KDG);
+	}
+	free(A);
+	free(B);
+	return 0;
+}
+
+static double
+max_rel(const double *a, const double *b, size_t n)
+{
+	double num = 0, den = 0;
+	size_t i;
+
+	for (i = 0; i < n; i++) {
+		if (fabs(a[i] - b[i]) > num)
+			num = fabs(a[i] - b[i]);
+		if (fabs(b[i]) > den)
+			den = fabs(b[i]);
+	}
+	return den > 0 ? num / den : num;
+}
+
+/* ---- test models ---- */
+
+/* 2-D se, constant mean, data on the 0.25 lattice of grid g. */
+static void
+model_se2(grf_model *m, grf_kind kind, grf_grid *g)
+{
+	static const double ell[2] = { 0.6, 0.45 };
+	double x[2 * 7], y[7];
+	int i;
+
+	model_init(m, kind, 2, 0.8, ell, 0.01);
+	m->mean = GRF_MEAN_CONST;
+	m->nbeta = 1;
+	m->beta[0] = 0.3;
+	for (i = 0; i < 7; i++) {
+		x[2 * i] = 0.25 * (double)((3 * i) % 8);      /* 0 .. 1.75 */
+		x[2 * i + 1] = -0.5 + 0.25 * (double)(i % 4); /* -0.5 .. 0.25 */
+		y[i] = 0.3 + 0.5 * sin(1.7 * i) + 0.1 * i;
+	}
+	model_data(m, 7, x, y);
+	g->x0 = 0;
+	g->y0 = -0.5;
+	g->dx = 0.25;
+	g->dy = 0.25;
+	g->nx = 8;
+	g->ny = 4;
+}
+
+/* 1-D profile, linear mean, data on the lattice and one off it */
+static void
+model_1d(grf_model *m, grf_kind kind, grf_grid *g, int off_lattice)
+{
+	static const double ell[1] = { 0.7 };
+	double x[6] = { 0.2, 0.6, 1.0, 1.8, 2.6, 3.0 }, y[6];
+	int i;
+
+	model_init(m, kind, 1, 1.3, ell, 0.02);
+	m->mean = GRF_MEAN_LINEAR;
+	m->nbeta = 2;
+	m->beta[0] = -0.1;
+	m->beta[1] = 0.05;
+	if (off_lattice)
+		x[3] = 1.83;
+	for (i = 0; i < 6; i++)
+		y[i] = cos(2.1 * x[i]) - 0.1 + 0.05 * x[i];
+	model_data(m, 6, x, y);
+	g->x0 = 0;
+	g->y0 = 0;
+	g->dx = 0.2;
+	g->dy = 1;
+	g->nx = 20;
+	g->ny = 1;
+}
+
+static int
+new_sampler(grf_sampler **s, const grf_model *m, const grf_grid *g,
+    grf_method method, int prior, int draws)
+{
+	grf_sample_opts o = { .method = method, .prior = prior, .draws = draws,
+		.threads = 1 };
+	rq_err e;
+	int rc = grf_sampler_new(s, m, g, &o, &e);
+
+	if (rc)
+		printf("# grf_sampler_new: %s\n", e.msg);
+	return rc;
+}
+
+/* ---- tests ---- */
+
+static void
+test_rng_fill(void)
+{
+	double a[37];
+	size_t i0, i, bad = 0;
+
+	for (i0 = 0; i0 < 6; i0++) {
+		size_t n;
+		for (n = 0; n <= 37; n += 7) {
+			rng_normal_fill(11, 3, i0 + ((uint64_t)1 << 48), n, a);
+			for (i = 0; i < n; i++)
+				if (a[i] != rng_normal_at(11, 3, i0 +
+				    ((uint64_t)1 << 48) + i))
+					bad++;
+		}
+	}
+	OK(bad == 0, "rng_normal_fill equals rng_normal_at bit for bit at "
+	    "every start and length (%zu differ)", bad);
+}
+
+static void
+test_mean_reference(const char *what, grf_model *m, const grf_grid *g,
+    grf_method method)
+{
+	size_t nf = m->dim == 1 ? g->nx : g->nx * g->ny, N = g->nx * g->ny, i;
+	double *mu = malloc(N * sizeof *mu), *rm = malloc(nf * sizeof *rm);
+	double *rc = malloc(nf * nf * sizeof *rc), *sd = malloc(N * sizeof *sd);
+	double *rmN = malloc(N * sizeof *rmN), *rsN = malloc(N * sizeof *rsN);
+	grf_sampler *s;
+	rq_err e;
+
+	if (new_sampler(&s, m, g, method, 0, 0) || reference(m, g, 0, rm, rc)) {
+		OK(0, "%s: set-up", what);
+		return;
+	}
+	OK(grf_sampler_method(s) == method, "%s: method %s (%s)", what,
+	    grf_method_name(grf_sampler_method(s)), grf_sampler_reason(s));
+	grf_sampler_mean(s, mu, &e);
+	grf_sampler_std(s, sd, &e);
+	for (i = 0; i < N; i++) {
+		size_t f = m->dim == 1 ? i / g->ny : i;
+		rmN[i] = rm[f];
+		rsN[i] = sqrt(rc[f + f * nf]);
+	}
+	OK(max_rel(mu, rmN, N) < MEAN_RTOL, "%s: posterior mean = dense "
+	    "reference, max rel. error %.2e", what, max_rel(mu, rmN, N));
+	OK(max_rel(sd, rsN, N) < 1e-6, "%s: posterior std = reference, max "
+	    "rel. error %.2e", what, max_rel(sd, rsN, N));
+	grf_sampler_free(s);
+	free(mu);
+	free(rm);
+	free(rc);
+	free(sd);
+	free(rmN);
+	free(rsN);
+}
+
+/* scikit-learn's predict through tests/peer/grf_sample_peer.py, one
+ * python run for all the cases (its start-up is seconds). */
+#define NPEER 4
+typedef struct peer_case {
+	const char *what;
+	grf_model m;
+	grf_grid g;
+} peer_case;
+
+static void
+test_mean_sklearn(peer_case *pc, int npc)
+{
+	char cmd[4096], path[64];
+	size_t len, got = 0, total = 0, i;
+	double *pk;
+	FILE *fp;
+	rq_err e;
+	int c, st;
+
+	len = (size_t)snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/tests/peer/"
+	    "grf_sample_peer.py", TOP);
+	for (c = 0; c < npc; c++) {
+		grf_grid *g = &pc[c].g;
+		snprintf(path, sizeof path, "peer_%d.grf", c);
+		fp = fopen(path, "w");
+		grf_model_write(fp, &pc[c].m, &e);
+		fclose(fp);
+		if (pc[c].m.dim == 2)
+			len += (size_t)snprintf(cmd + len, sizeof cmd - len,
+			    " %s %.17g %zu %.17g %.17g %zu %.17g", path, g->x0,
+			    g->nx, g->dx, g->y0, g->ny, g->dy);
+		else
+			len += (size_t)snprintf(cmd + len, sizeof cmd - len,
+			    " %s %.17g %zu %.17g", path, g->x0, g->nx, g->dx);
+		total += pc[c].m.dim == 1 ? g->nx : g->nx * g->ny;
+	}
+	pk = malloc(total * sizeof *pk);
+	fp = popen(cmd, "r");
+	while (fp && got < total && fscanf(fp, "%lf", &pk[got]) == 1)
+		got++;
+	st = fp ? pclose(fp) : -1;
+	if (st != 0 || got != total) {
+		tap_skip("scikit-learn peer not available (python3-sklearn)");
+		free(pk);
+		return;
+	}
+	got = 0;
+	for (c = 0; c < npc; c++) {
+		grf_model *m = &pc[c].m;
+		grf_grid *g = &pc[c].g;
+		size_t N = g->nx * g->ny, nf = m->dim == 1 ? g->nx : N;
+		double *mu = malloc(N * sizeof *mu), *pN = malloc(N * sizeof *pN);
+		grf_sampler *s;
+		if (new_sampler(&s, m, g, GRF_METHOD_AUTO, 0, 0) == 0) {
+			grf_sampler_mean(s, mu, &e);
+			for (i = 0; i < N; i++)
+				pN[i] = pk[got + (m->dim == 1 ? i / g->ny : i)];
+			OK(max_rel(mu, pN, N) < MEAN_RTOL, "%s: posterior mean "
+			    "(%s) = scikit-learn predict, max rel. error %.2e",
+			    pc[c].what, grf_method_name(grf_sampler_method(s)),
+			    max_rel(mu, pN, N));
+			grf_sampler_free(s);
+		} else
+			OK(0, "%s: set-up", pc[c].what);
+		got += nf;
+		free(mu);
+		free(pN);
+	}
+	free(pk);
+}
+
+/* Empirical mean and covariance of MC_DRAWS realizations against the
+ * exact posterior: each entry within MC_Z standard errors (mean:
+ * sqrt(S_ii / N); covariance: sqrt((S_ii S_jj + S_ij^2) / N), the
+ * variance of a Gaussian sample covariance). */
+static void
+test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
+    int prior)
+{
+	size_t nf = m->dim == 1 ? g->nx : g->nx * g->ny, N = g->nx * g->ny;
+	size_t i, j, r, bad_m = 0, bad_c = 0;
+	double *z = malloc(N * sizeof *z), *sum = calloc(nf, sizeof *sum);
+	double *cp = calloc(nf * nf, sizeof *cp), *mu = malloc(nf * sizeof *mu);
+	double *cov = malloc(nf * nf * sizeof *cov), zm = 0, zc = 0;
+	grf_sampler *s;
+	rq_err e;
+
+	if (new_sampler(&s, m, g, method, prior, 1) ||
+	    reference(m, g, prior, mu, cov)) {
+		OK(0, "%s: set-up", what);
+		return;
+	}
+	for (r = 0; r < MC_DRAWS; r++) {
+		grf_sample_one(s, 42, r, z, &e);
+		for (i = 0; i < nf; i++) {
+			/* centred on the exact mean: the covariance estimate
+			 * then has the plain Gaussian standard error */
+			double a = z[m->dim == 1 ? i * g->ny : i] - mu[i];
+			sum[i] += a;
+			for (j = 0; j <= i; j++)
+				cp[i + j * nf] += a * (z[m->dim == 1 ? j * g->ny :
+				    j] - mu[j]);
+		}
+	}
+	for (i = 0; i < nf; i++) {
+		double se = sqrt(cov[i + i * nf] / MC_DRAWS);
+		double zz = fabs(sum[i] / MC_DRAWS) / se;
+		if (zz > zm)
+			zm = zz;
+		bad_m += zz > MC_Z;
+		for (j = 0; j <= i; j++) {
+			double c = cp[i + j * nf] / MC_DRAWS, sij = cov[i + j * nf];
+			double sec = sqrt((cov[i + i * nf] * cov[j + j * nf] +
+			    sij * sij) / MC_DRAWS);
+			zz = fabs(c - sij) / sec;
+			if (zz > zc)
+				zc = zz;
+			bad_c += zz > MC_Z;
+		}
+	}
+	OK(bad_m == 0, "%s: %d draws, empirical mean = exact within %g "
+	    "standard errors at all %zu nodes (max |z| %.2f)", what, MC_DRAWS,
+	    MC_Z, nf, zm);
+	OK(bad_c == 0, "%s: empirical covariance = exact within %g standard "
+	    "errors at all %zu entries (max |z| %.2f)", what, MC_Z,
+	    nf * (nf + 1) / 2, zc);
+	grf_sampler_free(s);
+	free(z);
+	free(sum);
+	free(cp);
+	free(mu);
+	free(cov);
+}
+
+static void
+test_variance(void)
+{
+	grf_model m;
+	grf_grid g = { 0, 0, 0.1, 0.1, 11, 3 };
+	static const double ell[2] = { 0.3, 0.2 };
+	double x[2] = { 0.5, 0.1 }, y = 0.7, sd[33], mu[33];
+	double s2 = 0.5, tau2 = 1e-4, want;
+	grf_sampler *s;
+	grf_method meth;
+	rq_err e;
+
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
+		model_init(&m, GRF_SE, 2, s2, ell, tau2);
+		model_data(&m, 1, x, &y);
+		new_sampler(&s, &m, &g, meth, 0, 0);
+		grf_sampler_std(s, sd, &e);
+		grf_sampler_mean(s, mu, &e);
+		/* one datum: var = s2 - s2^2/(s2 + tau2) = s2 tau2/(s2 + tau2) */
+		want = sqrt(s2 * tau2 / (s2 + tau2));
+		NEAR(sd[5 * 3 + 1], want, 1e-12, "%s: posterior std at the datum "
+		    "= sqrt(s2 tau2/(s2+tau2)) = %.6g (just under the noise "
+		    "sqrt(tau2) = %.3g)", grf_method_name(meth), want, sqrt(tau2));
+		NEAR(mu[5 * 3 + 1], y * s2 / (s2 + tau2), 1e-12, "%s: posterior "
+		    "mean at the datum = y s2/(s2+tau2)", grf_method_name(meth));
+		grf_sampler_free(s);
+		new_sampler(&s, &m, &g, meth, 1, 0);
+		grf_sampler_std(s, sd, &e);
+		NEAR(sd[17], sqrt(s2), 1e-14, "%s: prior std = sqrt(sigma2)",
+		    grf_method_name(meth));
+		grf_sampler_free(s);
+		grf_model_free(&m);
+	}
+}
+
+typedef struct collect {
+	float *z;
+	size_t nx, ny;
+} collect;
+
+static int
+collect_slice(void *ctx, size_t k, size_t ix, const float *slice, rq_err *e)
+{
+	collect *c = ctx;
+
+	(void)e;
+	memcpy(c->z + (k * c->nx + ix) * c->ny, slice, c->ny * sizeof *slice);
+	return RQ_OK;
+}
+
+static void
+test_determinism(void)
+{
+	grf_model m;
+	grf_grid g;
+	grf_sampler *s;
+	grf_method meth;
+	rq_err e;
+	size_t N, k;
+
+	model_se2(&m, GRF_SE, &g);
+	N = g.nx * g.ny;
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
+		collect a = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		collect b = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		collect c = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		int same_j = 1, same_n = 1;
+		new_sampler(&s, &m, &g, meth, 0, 1);
+		grf_sample_run(s, 9, 0, 10, 1, collect_slice, &a, &e);
+		grf_sample_run(s, 9, 0, 10, 3, collect_slice, &b, &e);
+		same_j = memcmp(a.z, b.z, 10 * N * sizeof(float)) == 0;
+		for (k = 0; k < 10; k++) {
+			grf_sample_run(s, 9, k, 1, 1, collect_slice, &c, &e);
+			same_n &= memcmp(c.z, a.z + k * N, N * sizeof(float)) == 0;
+		}
+		OK(same_j, "%s: 10 realizations with 1 thread = with 3 threads, "
+		    "bit for bit", grf_method_name(meth));
+		OK(same_n, "%s: realizations 0..9 one at a time = a run of 10",
+		    grf_method_name(meth));
+		grf_sampler_free(s);
+		free(a.z);
+		free(b.z);
+		free(c.z);
+	}
+	grf_model_free(&m);
+}
+
+static void
+test_crn(void)
+{
+	/* common random numbers: a prior fft field with a kernel of tiny
+	 * length-scale (white at the grid spacing) is sqrt(sigma2) times the
+	 * node's noise rng_normal_at(seed, index, node) */
+	grf_model m;
+	static const double ell[2] = { 1e-4, 1e-4 };
+	grf_grid g = { 0, 0, 1, 1, 6, 5 };
+	double z[30], err = 0;
+	grf_sampler *s;
+	rq_err e;
+	size_t i;
+	grf_method meth;
+
+	model_init(&m, GRF_OU, 2, 4.0, ell, 0);
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
+		err = 0;
+		new_sampler(&s, &m, &g, meth, 1, 1);
+		grf_sample_one(s, 5, 7, z, &e);
+		for (i = 0; i < 30; i++)
+			err = fmax(err, fabs(z[i] - 2 * rng_normal_at(5, 7, i)));
+		OK(err < 1e-9, "%s: the noise at grid node i of realization 7 is "
+		    "rng_normal_at(seed, 7, i) (max deviation %.1e)",
+		    grf_method_name(meth), err);
+		grf_sampler_free(s);
+	}
+	grf_model_free(&m);
+}
+
+static void
+test_failures(void)
+{
+	grf_model m;
+	grf_grid g = { 0, 0, 0.05, 0.05, 40, 1 };
+	static const double ell_long[1] = { 3.0 }, ell[2] = { 0.3, 0.3 };
+	grf_sample_opts o = { .method = GRF_METHOD_FFT, .draws = 1,
+		.threads = 1 };
+	grf_sampler *s;
+	rq_err e;
+	int rc;
+
+	/* se, length-scale 1.5 x the 2 m domain: the minimal embedding is
+	 * indefinite and the memory limit (a padding of about 3 times the
+	 * minimal one) stops its growth before it gets definite */
+	model_init(&m, GRF_SE, 1, 1, ell_long, 0);
+	o.max_mem = 16384;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_ECOMPUTE && strstr(e.msg, "eigenvalue mass"), "fft: "
+	    "smooth se on a short domain is refused with the clipped mass: %s",
+	    e.msg);
+	o.approx = 1;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK, "--approx accepts it");
+	if (rc == RQ_OK) {
+		kv_list meta = { 0 };
+		grf_sampler_meta(s, &meta, &e);
+		OK(kv_get(&meta, "embedding_clipped_mass") &&
+		    atof(kv_get(&meta, "embedding_clipped_mass")) > 0,
+		    "and records embedding_clipped_mass = %s",
+		    kv_get(&meta, "embedding_clipped_mass"));
+		kv_free(&meta);
+		grf_sampler_free(s);
+	}
+	o.approx = 0;
+	o.method = GRF_METHOD_AUTO;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
+	    strstr(grf_sampler_reason(s), "indefinite"), "auto falls back to "
+	    "dense: %s", rc ? e.msg : grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	grf_model_free(&m);
+	o.max_mem = 0;
+
+	/* nonstationary nn: auto is dense, fft refused, too large refused */
+	memset(&m, 0, sizeof m);
+	m.kind = GRF_NN;
+	m.dim = 2;
+	m.par[0] = 1;
+	m.par[1] = 0.5;
+	m.par[2] = 0.4;
+	m.par[3] = 0.3;
+	m.nugget = 1e-3;
+	{
+		grf_grid g2 = { 0, 0, 0.1, 0.1, 10, 10 };
+		grf_grid g3 = { 0, 0, 0.1, 0.1, 100, 100 };
+		o.method = GRF_METHOD_AUTO;
+		rc = grf_sampler_new(&s, &m, &g2, &o, &e);
+		OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE,
+		    "nn: auto picks dense (%s)", rc ? e.msg :
+		    grf_sampler_reason(s));
+		if (rc == RQ_OK)
+			grf_sampler_free(s);
+		rc = grf_sampler_new(&s, &m, &g3, &o, &e);
+		OK(rc == RQ_EARG && strstr(e.msg, "limit"), "nn: a 10^4-node "
+		    "grid is refused with the size limit: %s", e.msg);
+		o.method = GRF_METHOD_FFT;
+		rc = grf_sampler_new(&s, &m, &g2, &o, &e);
+		OK(rc == RQ_EARG && strstr(e.msg, "stationary"), "nn: fft is "
+		    "refused: %s", e.msg);
+	}
+	/* memory refusal with the estimate */
+	model_init(&m, GRF_OU, 2, 1, ell, 0);
+	{
+		grf_grid g4 = { 0, 0, 0.01, 0.01, 2000, 400 };
+		o.method = GRF_METHOD_AUTO;
+		o.max_mem = 64.0 * 1024 * 1024;
+		rc = grf_sampler_new(&s, &m, &g4, &o, &e);
+		OK(rc == RQ_ENOMEM && strstr(e.msg, "MiB"), "a plan beyond "
+		    "max_mem is refused with its estimate: %s", e.msg);
+	}
+	grf_model_free(&m);
+}
+
+int
+main(void)
+{
+	grf_model m;
+	grf_grid g;
+	static const grf_kind kinds[3] = { GRF_SE, GRF_M32, GRF_OU };
+	peer_case pc[NPEER];
+	int i;
+
+	test_rng_fill();
+	for (i = 0; i < 3; i++) {
+		char what[64];
+		model_se2(&m, kinds[i], &g);
+		snprintf(what, sizeof what, "2-D %s dense", grf_kind_name(kinds[i]));
+		test_mean_reference(what, &m, &g, GRF_METHOD_DENSE);
+		snprintf(what, sizeof what, "2-D %s fft", grf_kind_name(kinds[i]));
+		test_mean_reference(what, &m, &g, GRF_METHOD_FFT);
+		grf_model_free(&m);
+	}
+	model_1d(&m, GRF_M52, &g, 0);
+	test_mean_reference("1-D matern52 dense", &m, &g, GRF_METHOD_DENSE);
+	test_mean_reference("1-D matern52 fft", &m, &g, GRF_METHOD_FFT);
+	grf_model_free(&m);
+	model_1d(&m, GRF_M12, &g, 1);
+	test_mean_reference("1-D matern12, a datum off the lattice, dense", &m,
+	    &g, GRF_METHOD_DENSE);
+	grf_model_free(&m);
+
+	pc[0].what = "2-D se";
+	pc[1].what = "2-D matern32";
+	pc[2].what = "1-D matern52";
+	pc[3].what = "1-D matern12, a datum off the lattice";
+	model_se2(&pc[0].m, GRF_SE, &pc[0].g);
+	model_se2(&pc[1].m, GRF_M32, &pc[1].g);
+	model_1d(&pc[2].m, GRF_M52, &pc[2].g, 0);
+	model_1d(&pc[3].m, GRF_M12, &pc[3].g, 1);
+	test_mean_sklearn(pc, NPEER);
+	for (i = 0; i < NPEER; i++)
+		grf_model_free(&pc[i].m);
+
+	test_variance();
+
+	model_se2(&m, GRF_SE, &g);
+	g.nx = 5; /* 20 nodes, 210 covariance entries */
+	test_mc("dense se conditional", &m, &g, GRF_METHOD_DENSE, 0);
+	test_mc("fft se conditional", &m, &g, GRF_METHOD_FFT, 0);
+	test_mc("dense se prior", &m, &g, GRF_METHOD_DENSE, 1);
+	test_mc("fft se prior", &m, &g, GRF_METHOD_FFT, 1);
+	grf_model_free(&m);
+	model_se2(&m, GRF_OU, &g);
+	g.nx = 5;
+	test_mc("fft ou conditional", &m, &g, GRF_METHOD_FFT, 0);
+	grf_model_free(&m);
+	model_1d(&m, GRF_M32, &g, 0);
+	test_mc("fft 1-D matern32 conditional", &m, &g, GRF_METHOD_FFT, 0);
+	test_mc("dense 1-D matern32 conditional", &m, &g, GRF_METHOD_DENSE, 0);
+	grf_model_free(&m);
+
+	test_determinism();
+	test_crn();
+	test_failures();
+	return tap_done();
+}
