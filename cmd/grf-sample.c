@@ -31,7 +31,7 @@ usage(FILE *fp)
 	    "[-n N] [--index I]\n"
 	    "                  [-s SEED] [--prior] [--mean] [--std] "
 	    "[--with-noise]\n"
-	    "                  [--method auto|dense|fft] [--approx] "
+	    "                  [--method auto|dense|fft|stream] [--approx] "
 	    "[--max-mem SIZE]\n"
 	    "                  [-j THREADS] [-o FILE] [-v]\n"
 	    "Writes N realizations of the posterior of the model's GRF given "
@@ -45,7 +45,7 @@ usage(FILE *fp)
 	    "  --mean, --std  the posterior mean / pointwise standard "
 	    "deviation instead\n"
 	    "  --with-noise   draws of y = z + measurement noise (nugget)\n"
-	    "  --method M     auto (default), dense or fft\n"
+	    "  --method M     auto (default), dense, fft or stream\n"
 	    "  --approx       fft: accept a clipped circulant embedding\n"
 	    "  --max-mem SIZE refuse plans needing more (bytes, or with "
 	    "K/M/G; default: RAM)\n"
@@ -215,7 +215,7 @@ main(int argc, char **argv)
 		case OPT_METHOD:
 			if ((rc = grf_method_parse(optarg)) < 0)
 				cli_opt_error(&cc, "--method: expected auto, "
-				    "dense or fft, not '%s'", optarg);
+				    "dense, fft or stream, not '%s'", optarg);
 			else
 				so.method = (grf_method)rc;
 			break;

@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "grf_stream.h"
 #include "rng.h"
 
 /* Diagonal jitter for a covariance that is numerically singular (a grid
@@ -48,7 +49,7 @@
 #define MIB (1024.0 * 1024.0)
 
 static const char *const method_names[GRF_NMETHODS] = { "auto", "dense",
-	"fft" };
+	"fft", "stream" };
 
 const char *
 grf_method_name(grf_method m)
@@ -100,6 +101,9 @@ struct grf_sampler {
 	int steps;            /* padding growths */
 	int mem_bound;        /* the growth stopped at max_mem */
 	fftw_plan fwd, bwd;
+	/* stream */
+	grf_stream *st;
+	size_t sny;           /* the stream's slice: ny, or 1 for a profile */
 };
 
 /* A realization's workspace. */
@@ -682,6 +686,105 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 }
 
 /* ---------------------------------------------------------------- */
+/* stream (lib/grf_stream.h): the zero-mean field slice by slice; the
+ * mean function and the nugget noise are added here */
+
+static double
+stream_mem(const grf_sampler *s)
+{
+	size_t per = 0, plan = grf_stream_mem(&s->k, (long)s->sny,
+	    (long)s->n, &per);
+	int T = s->o.threads > 1 ? s->o.threads : 1;
+	double wsb = (double)per + (double)s->nf * 8;
+
+	if (T > 1)
+		wsb += (double)s->g.nx * (double)s->g.ny * 4;
+	else
+		wsb = (double)per + (double)s->g.ny * 12;
+	return (double)plan + (double)s->n * (double)s->n * 8 + T * wsb;
+}
+
+static int
+setup_stream(grf_sampler *s, rq_err *e)
+{
+	double *r = NULL;
+	size_t i;
+	int rc;
+
+	s->method = GRF_METHOD_STREAM;
+	s->sny = s->dim == 2 ? s->g.ny : 1;
+	s->mem = stream_mem(s);
+	if (s->o.max_mem > 0 && s->mem > s->o.max_mem)
+		return rq_err_set(e, RQ_ENOMEM, "stream: %zu data and %zu "
+		    "lateral nodes need about %.0f MiB, more than the limit of "
+		    "%.0f MiB (--max-mem)", s->n, s->sny, s->mem / MIB,
+		    s->o.max_mem / MIB);
+	if (s->n) {
+		if (!(r = malloc(s->n * sizeof *r)))
+			return oom(e);
+		for (i = 0; i < s->n; i++)
+			r[i] = s->m->data.y[i] - mean_at(s->m, s->xd + i *
+			    s->dim);
+	}
+	rc = grf_stream_new(&s->st, &s->k, s->g.x0, s->g.dx, (long)s->g.nx,
+	    s->g.y0, s->g.dy, (long)s->sny, s->n ? s->xd : NULL, r,
+	    (long)s->n, s->m->nugget, e);
+	free(r);
+	return rc;
+}
+
+/* One realization's slices: to a double array (f) or, with fn, as
+ * floats straight to the caller. */
+typedef struct stream_ctx {
+	const grf_sampler *s;
+	uint64_t seed, index;
+	int noise;            /* add the nugget noise */
+	double *f;            /* nf values, or NULL */
+	grf_slice_fn fn;
+	void *fctx;
+	size_t k;
+	float *slice;         /* ny floats */
+	rq_err *e;
+} stream_ctx;
+
+static int
+stream_slice(void *arg, long ixl, const double *z)
+{
+	stream_ctx *c = arg;
+	const grf_sampler *s = c->s;
+	size_t ix = (size_t)ixl, iy, j, ny = s->sny;
+	double x[GRF_MAX_DIM], sn = sqrt(s->m->nugget), v;
+	double *dst = c->f ? c->f + ix * ny : NULL;
+
+	x[0] = s->g.x0 + (double)ix * s->g.dx;
+	for (iy = 0; iy < ny; iy++) {
+		if (s->dim == 2)
+			x[1] = s->g.y0 + (double)iy * s->g.dy;
+		v = z[iy] + mean_at(s->m, x);
+		if (c->noise)
+			v += sn * rng_normal_at(c->seed, c->index,
+			    GRF_NOISE_NUGGET + ix * ny + iy);
+		if (dst)
+			dst[iy] = v;
+		else if (s->dim == 2)
+			c->slice[iy] = (float)v;
+		else                   /* a profile: the same across y */
+			for (j = 0; j < s->g.ny; j++)
+				c->slice[j] = (float)v;
+	}
+	return dst ? RQ_OK : c->fn(c->fctx, c->k, ix, c->slice, c->e);
+}
+
+static int
+draw_stream(const grf_sampler *s, stream_ctx *c, rq_err *e)
+{
+	c->s = s;
+	c->noise = s->o.with_noise && s->m->nugget > 0;
+	c->e = e;
+	return grf_stream_draw(s->st, c->seed, c->index, stream_slice, c, e);
+}
+
+/* ---------------------------------------------------------------- */
 
 static void
 ws_free(ws *w)
@@ -714,7 +817,8 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 		w->C = fftw_malloc(s->mx * s->mh * sizeof *w->C);
 		if (!w->R || !w->C)
 			goto fail;
-	} else if (!(w->w = malloc(s->nf * sizeof *w->w)))
+	} else if (s->method == GRF_METHOD_DENSE &&
+	    !(w->w = malloc(s->nf * sizeof *w->w)))
 		goto fail;
 	if (with_buf && !(w->buf = malloc(s->g.nx * s->g.ny * sizeof
 	    *w->buf)))
@@ -727,11 +831,15 @@ fail:
 }
 
 /* The realization into w->f (nf field values). */
-static void
-draw(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
+static int
+draw(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index, rq_err *e)
 {
 	size_t i;
 
+	if (s->method == GRF_METHOD_STREAM) {
+		stream_ctx c = { .seed = seed, .index = index, .f = w->f };
+		return draw_stream(s, &c, e);
+	}
 	if (s->method == GRF_METHOD_FFT)
 		draw_fft(s, w, seed, index);
 	else
@@ -742,6 +850,7 @@ draw(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 			w->f[i] += sn * rng_normal_at(seed, index,
 			    GRF_NOISE_NUGGET + i);
 	}
+	return RQ_OK;
 }
 
 /* Field values to the nx ny grid (a profile repeated across y). */
@@ -795,7 +904,7 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 	grf_sampler *s;
 	long *di = NULL, *dj = NULL;
 	char why[256] = "";
-	int rc, stationary, on_lattice = 1;
+	int rc, stationary, on_lattice = 1, markov, use_stream;
 	const char *kname;
 
 	*out = NULL;
@@ -819,8 +928,18 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 	s->xd = m->data.x;
 	kname = grf_kind_name(m->kind);
 	stationary = grf_kernel_stationary(m->kind);
-
-	if (s->n > 0) {
+	markov = stationary && grf_stream_supported(&s->k);
+	use_stream = o->method == GRF_METHOD_STREAM ||
+	    (o->method == GRF_METHOD_AUTO && markov);
+	if (o->method == GRF_METHOD_STREAM && !markov) {
+		rc = rq_err_set(e, RQ_EARG, "stream: the %s kernel in %d-D is "
+		    "not Markov along x (stream takes ou, and matern12, "
+		    "matern32, matern52 on profiles); use fft or dense", kname,
+		    s->dim);
+		goto fail;
+	}
+	/* the stream plan factors K_DD itself; ours is for the std */
+	if (s->n > 0 && (!use_stream || !o->draws)) {
 		double dm = (double)s->n * (double)s->n * 8;
 		if (o->max_mem > 0 && dm > o->max_mem) {
 			rc = rq_err_set(e, RQ_ENOMEM, "the %zu data need about "
@@ -830,6 +949,23 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		}
 		if ((rc = setup_data(s, e)))
 			goto fail;
+	}
+	if (use_stream) {
+		if ((rc = setup_stream(s, e)))
+			goto fail;
+		if (o->method == GRF_METHOD_STREAM)
+			snprintf(s->reason, sizeof s->reason, "stream (asked "
+			    "for)");
+		else
+			snprintf(s->reason, sizeof s->reason, "stream: the %s "
+			    "kernel%s is Markov along x (state-space "
+			    "recursion): exact slice by slice in memory of a "
+			    "few slices", kname, s->dim == 1 ? " on a profile" :
+			    "");
+		*out = s;
+		return RQ_OK;
+	}
+	if (s->n > 0) {
 		di = malloc(s->n * sizeof *di);
 		dj = malloc(s->n * sizeof *dj);
 		if (!di || !dj) {
@@ -946,6 +1082,7 @@ grf_sampler_free(grf_sampler *s)
 		fftw_destroy_plan(s->fwd);
 	if (s->bwd)
 		fftw_destroy_plan(s->bwd);
+	grf_stream_free(s->st);
 	free(s);
 }
 
@@ -1002,6 +1139,13 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 		return oom(e);
 	if (s->method == GRF_METHOD_DENSE) {
 		memcpy(f, s->mu, s->nf * sizeof *f);
+	} else if (s->method == GRF_METHOD_STREAM) {
+		stream_ctx c = { .s = s, .f = f };
+		int rc = grf_stream_mean(s->st, stream_slice, &c, e);
+		if (rc) {
+			free(f);
+			return rc;
+		}
 	} else {
 		mean_fill(s, f);
 		if (s->n) {
@@ -1078,11 +1222,11 @@ grf_sample_one(const grf_sampler *s, uint64_t seed, uint64_t index,
 
 	if ((rc = ws_new(s, 0, &w, e)))
 		return rc;
-	draw(s, w, seed, index);
-	for (ix = 0; ix < s->g.nx; ix++)
-		spread(s, w->f, ix, out + ix * s->g.ny);
+	if ((rc = draw(s, w, seed, index, e)) == RQ_OK)
+		for (ix = 0; ix < s->g.nx; ix++)
+			spread(s, w->f, ix, out + ix * s->g.ny);
 	ws_free(w);
-	return RQ_OK;
+	return rc;
 }
 
 /* ---------------------------------------------------------------- */
@@ -1092,6 +1236,8 @@ typedef struct job {
 	const grf_sampler *s;
 	ws *w;
 	uint64_t seed, index;
+	int rc;
+	rq_err e;
 } job;
 
 static void *
@@ -1101,7 +1247,8 @@ job_run(void *arg)
 	const grf_sampler *s = j->s;
 	size_t ix, iy, ny = s->g.ny;
 
-	draw(s, j->w, j->seed, j->index);
+	if ((j->rc = draw(s, j->w, j->seed, j->index, &j->e)))
+		return NULL;
 	for (ix = 0; ix < s->g.nx; ix++)
 		for (iy = 0; iy < ny; iy++)
 			j->w->buf[ix * ny + iy] = (float)(s->dim == 1 ?
@@ -1120,6 +1267,19 @@ grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
 		threads = 1;
 	if ((size_t)threads > count)
 		threads = count ? (int)count : 1;
+	if (threads == 1 && s->method == GRF_METHOD_STREAM) {
+		/* slices go out as the recursion makes them */
+		stream_ctx c = { .seed = seed, .fn = fn, .fctx = ctx };
+		if (!(c.slice = malloc(ny * sizeof *c.slice)))
+			return oom(e);
+		for (k = 0; k < count && rc == RQ_OK; k++) {
+			c.index = index0 + k;
+			c.k = k;
+			rc = draw_stream(s, &c, e);
+		}
+		free(c.slice);
+		return rc;
+	}
 	if (threads == 1) {
 		ws *w;
 		float *slice = malloc(ny * sizeof *slice);
@@ -1130,7 +1290,8 @@ grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
 			return rc ? rc : oom(e);
 		}
 		for (k = 0; k < count && rc == RQ_OK; k++) {
-			draw(s, w, seed, index0 + k);
+			if ((rc = draw(s, w, seed, index0 + k, e)))
+				break;
 			for (ix = 0; ix < s->g.nx && rc == RQ_OK; ix++) {
 				spread(s, w->f, ix, d);
 				for (iy = 0; iy < ny; iy++)
@@ -1171,6 +1332,9 @@ grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
 			}
 			for (t = 0; t < started; t++)
 				pthread_join(tid[t], NULL);
+			for (t = 0; t < started && rc == RQ_OK; t++)
+				if ((rc = jobs[t].rc))
+					*e = jobs[t].e;
 			for (t = 0; t < nb && rc == RQ_OK; t++)
 				for (ix = 0; ix < s->g.nx && rc == RQ_OK; ix++)
 					rc = fn(ctx, k + t, ix, jobs[t].w->buf +

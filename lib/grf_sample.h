@@ -29,6 +29,10 @@
  *           must lie on the grid lattice; K_GD times a vector is an FFT
  *           convolution with the same embedding, so a realization costs
  *           four FFTs of the padded grid plus O(n^2).
+ *   stream  kernels Markov along x (ou in 1-D and 2-D, matern12/32/52 on
+ *           profiles): slice by slice by their state-space recursions,
+ *           conditioned by kriging (lib/grf_stream.h); memory a few
+ *           slices whatever the road length, output as it is made.
  *
  * Common random numbers: the white noise at grid node `node` of
  * realization `index` is rng_normal_at(seed, index, node) for every
@@ -61,10 +65,11 @@ typedef enum grf_method {
 	GRF_METHOD_AUTO,
 	GRF_METHOD_DENSE,
 	GRF_METHOD_FFT,
+	GRF_METHOD_STREAM,
 	GRF_NMETHODS
 } grf_method;
 
-/* "auto", "dense", "fft"; parse returns -1 for an unknown name. */
+/* "auto", "dense", "fft", "stream"; parse returns -1 for an unknown name. */
 const char *grf_method_name(grf_method m);
 int grf_method_parse(const char *name);
 
@@ -87,9 +92,10 @@ typedef struct grf_sample_opts {
 typedef struct grf_sampler grf_sampler;
 
 /* Plans sampling model m (which must outlive the sampler) on grid g:
- * picks the method (auto: fft for stationary kernels when the data lie
- * on the grid lattice and the embedding is non-negative definite, else
- * dense within GRF_DENSE_MAX_NODES), estimates its memory and refuses
+ * picks the method (auto: stream for kernels Markov along x; else fft
+ * for stationary kernels when the data lie on the grid lattice and the
+ * embedding is non-negative definite; else dense within
+ * GRF_DENSE_MAX_NODES), estimates its memory and refuses
  * (RQ_ENOMEM, with the estimate) what exceeds o->max_mem, factors K_DD
  * once, and builds the method's factor or spectrum.  RQ_EARG for a
  * method that does not apply (with the reason), RQ_ECOMPUTE when a

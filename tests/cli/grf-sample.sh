@@ -28,6 +28,7 @@ x,y,z
 1.9,-0.1,0.7
 EOF
 sed -e 's/kernel = se/kernel = nn/' -e 's/^# ell = .*/# nn_sigma = 0.5,0.4,0.3/' se.grf > nn.grf
+sed -e 's/kernel = se/kernel = ou/' se.grf > ou.grf
 G="-R 0/2/-0.3/0.3 -I 0.1/0.05"   # 21 x 13 nodes
 
 # --- output --------------------------------------------------------------
@@ -43,16 +44,16 @@ $S -v -m se.grf $G -o /dev/null 2> v.txt
 check "-v says the method and why" grep -q 'method fft (fft: stationary se kernel with the data on the grid lattice' v.txt
 
 # --- determinism ---------------------------------------------------------
-for m in fft dense; do
-	$S -m se.grf $G -n 10 -s 77 --method $m -o n10.$m.rgrd
+for m in fft dense stream; do
+	$S -m ou.grf $G -n 10 -s 77 --method $m -o n10.$m.rgrd
 	: > one.$m.rgrd
 	for i in 0 1 2 3 4 5 6 7 8 9; do
-		$S -m se.grf $G -n 1 --index $i -s 77 --method $m >> one.$m.rgrd
+		$S -m ou.grf $G -n 1 --index $i -s 77 --method $m >> one.$m.rgrd
 	done
 	check "$m: -n 10 = ten calls --index 0..9 -n 1, byte for byte" cmp -s n10.$m.rgrd one.$m.rgrd
-	$S -m se.grf $G -n 10 -s 77 --method $m -j 2 -o j2.$m.rgrd
+	$S -m ou.grf $G -n 10 -s 77 --method $m -j 2 -o j2.$m.rgrd
 	check "$m: -j 2 = -j 1, byte for byte" cmp -s n10.$m.rgrd j2.$m.rgrd
-	$S -m se.grf $G -n 14 -s 77 --method $m -j 2 | $R -i 7 -f rgrd > r7a.rgrd
+	$S -m ou.grf $G -n 14 -s 77 --method $m -j 2 | $R -i 7 -f rgrd > r7a.rgrd
 	$R -i 7 -f rgrd n10.$m.rgrd > r7b.rgrd
 	check "$m: realization 7 does not change when -n grows" cmp -s r7a.rgrd r7b.rgrd
 done
@@ -76,6 +77,8 @@ check "--std with --prior is sigma = 0.2 everywhere" sh -c "$S -m se.grf $G --st
 check "--mean --std: one frame, layers z,std" sh -c "$S -m se.grf $G --mean --std | grep -aq 'layers = z,std'"
 
 # --- methods -------------------------------------------------------------
+check "ou: auto is stream" sh -c "$S -v -m ou.grf $G -o /dev/null 2>&1 | grep -q 'method stream (stream: the ou kernel is Markov along x'"
+expect 2 'not Markov along x' "--method stream with se: exit 2 with the reason" $S -m se.grf $G --method stream
 check "nn: auto is dense" sh -c "$S -v -m nn.grf $G -o /dev/null 2>&1 | grep -q 'method dense (dense: the nn kernel is nonstationary)'"
 expect 2 'not stationary' "--method fft with nn: exit 2 with the reason" $S -m nn.grf $G --method fft
 expect 2 "more than the dense method's limit of 6000" "nn past the dense limit: exit 2 with the limit" $S -m nn.grf -R 0/10/0/1 -I 0.05/0.02 -o big.rgrd
@@ -88,7 +91,7 @@ check "--with-noise" $S -m se.grf $G --with-noise -o noisy.rgrd
 expect 2 '-R xmin/xmax/ymin/ymax is required' "no -R: exit 2" $S -m se.grf -I 0.1
 expect 2 '-I dx\[/dy\] is required' "no -I: exit 2" $S -m se.grf -R 0/1/0/1
 expect 2 '-I: expected dx or dx/dy' "bad -I: exit 2" $S -m se.grf -R 0/1/0/1 -I 0
-expect 2 '--method: expected auto, dense or fft' "bad --method: exit 2" $S -m se.grf $G --method magic
+expect 2 '--method: expected auto, dense, fft or stream' "bad --method: exit 2" $S -m se.grf $G --method magic
 expect 2 '-n: expected a positive' "-n 0: exit 2" $S -m se.grf $G -n 0
 expect 2 '-j: expected' "-j 0: exit 2" $S -m se.grf $G -j 0
 expect 2 '--max-mem: expected a size' "bad --max-mem: exit 2" $S -m se.grf $G --max-mem lots

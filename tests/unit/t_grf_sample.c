@@ -433,8 +433,9 @@ test_variance(void)
 	grf_method meth;
 	rq_err e;
 
-	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
-		model_init(&m, GRF_SE, 2, s2, ell, tau2);
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_STREAM; meth++) {
+		/* ou: every method applies */
+		model_init(&m, GRF_OU, 2, s2, ell, tau2);
 		model_data(&m, 1, x, &y);
 		new_sampler(&s, &m, &g, meth, 0, 0);
 		grf_sampler_std(s, sd, &e);
@@ -481,9 +482,9 @@ test_determinism(void)
 	rq_err e;
 	size_t N, k;
 
-	model_se2(&m, GRF_SE, &g);
+	model_se2(&m, GRF_OU, &g);
 	N = g.nx * g.ny;
-	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_STREAM; meth++) {
 		collect a = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
 		collect b = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
 		collect c = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
@@ -524,7 +525,7 @@ test_crn(void)
 	grf_method meth;
 
 	model_init(&m, GRF_OU, 2, 4.0, ell, 0);
-	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_FFT; meth++) {
+	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_STREAM; meth++) {
 		err = 0;
 		new_sampler(&s, &m, &g, meth, 1, 1);
 		grf_sample_one(s, 5, 7, z, &e);
@@ -611,7 +612,7 @@ test_failures(void)
 		    "refused: %s", e.msg);
 	}
 	/* memory refusal with the estimate */
-	model_init(&m, GRF_OU, 2, 1, ell, 0);
+	model_init(&m, GRF_SE, 2, 1, ell, 0);
 	{
 		grf_grid g4 = { 0, 0, 0.01, 0.01, 2000, 400 };
 		o.method = GRF_METHOD_AUTO;
@@ -619,6 +620,26 @@ test_failures(void)
 		rc = grf_sampler_new(&s, &m, &g4, &o, &e);
 		OK(rc == RQ_ENOMEM && strstr(e.msg, "MiB"), "a plan beyond "
 		    "max_mem is refused with its estimate: %s", e.msg);
+		if (rc == RQ_OK)
+			grf_sampler_free(s);
+	}
+	grf_model_free(&m);
+	/* stream: only for kernels Markov along x */
+	model_init(&m, GRF_M32, 2, 1, ell, 0);
+	{
+		grf_grid g5 = { 0, 0, 0.1, 0.1, 10, 10 };
+		o.method = GRF_METHOD_STREAM;
+		o.max_mem = 0;
+		rc = grf_sampler_new(&s, &m, &g5, &o, &e);
+		OK(rc == RQ_EARG && strstr(e.msg, "not Markov along x"), "stream "
+		    "with a 2-D Euclidean matern32 is refused: %s", e.msg);
+		o.method = GRF_METHOD_AUTO;
+		rc = grf_sampler_new(&s, &m, &g5, &o, &e);
+		OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_FFT,
+		    "auto picks fft for 2-D matern32 (%s)", rc ? e.msg :
+		    grf_sampler_reason(s));
+		if (rc == RQ_OK)
+			grf_sampler_free(s);
 	}
 	grf_model_free(&m);
 }
@@ -642,9 +663,17 @@ main(void)
 		test_mean_reference(what, &m, &g, GRF_METHOD_FFT);
 		grf_model_free(&m);
 	}
+	model_se2(&m, GRF_OU, &g);
+	test_mean_reference("2-D ou stream", &m, &g, GRF_METHOD_STREAM);
+	grf_model_free(&m);
 	model_1d(&m, GRF_M52, &g, 0);
 	test_mean_reference("1-D matern52 dense", &m, &g, GRF_METHOD_DENSE);
 	test_mean_reference("1-D matern52 fft", &m, &g, GRF_METHOD_FFT);
+	test_mean_reference("1-D matern52 stream", &m, &g, GRF_METHOD_STREAM);
+	grf_model_free(&m);
+	model_1d(&m, GRF_M32, &g, 1);
+	test_mean_reference("1-D matern32, a datum off the lattice, stream",
+	    &m, &g, GRF_METHOD_STREAM);
 	grf_model_free(&m);
 	model_1d(&m, GRF_M12, &g, 1);
 	test_mean_reference("1-D matern12, a datum off the lattice, dense", &m,
@@ -675,10 +704,18 @@ main(void)
 	model_se2(&m, GRF_OU, &g);
 	g.nx = 5;
 	test_mc("fft ou conditional", &m, &g, GRF_METHOD_FFT, 0);
+	test_mc("stream ou conditional", &m, &g, GRF_METHOD_STREAM, 0);
+	test_mc("stream ou prior", &m, &g, GRF_METHOD_STREAM, 1);
 	grf_model_free(&m);
 	model_1d(&m, GRF_M32, &g, 0);
 	test_mc("fft 1-D matern32 conditional", &m, &g, GRF_METHOD_FFT, 0);
 	test_mc("dense 1-D matern32 conditional", &m, &g, GRF_METHOD_DENSE, 0);
+	test_mc("stream 1-D matern32 conditional", &m, &g, GRF_METHOD_STREAM, 0);
+	test_mc("stream 1-D matern32 prior", &m, &g, GRF_METHOD_STREAM, 1);
+	grf_model_free(&m);
+	model_1d(&m, GRF_M52, &g, 1);
+	test_mc("stream 1-D matern52 conditional, a datum off the lattice", &m,
+	    &g, GRF_METHOD_STREAM, 0);
 	grf_model_free(&m);
 
 	test_determinism();
