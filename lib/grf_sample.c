@@ -44,6 +44,16 @@
  * times (Dietrich & Newsam: the needed padding is a few length-scales). */
 #define EMBED_GROW 1.5
 #define EMBED_MAX_STEPS 12
+/* An axis is grown when the kernel at its wrap-around lag is at least
+ * this share of the other axis's (growing an axis along which the
+ * kernel has died out changes nothing). */
+#define EMBED_TAIL_SHARE 0.1
+/* Separable kernels with at most this many lateral nodes are embedded
+ * along x only and their cross-track factor applied by a dense square
+ * root (cny^2 per slice): half the noise and transform size of the 2-D
+ * embedding, whose y padding doubles both; beyond it the dense product
+ * costs more than the y transforms. */
+#define FFT_SEP_MAX_NY 512
 /* Nodes per block of the kriging variance (n x block scratch). */
 #define STD_BLOCK 256
 #define MIB (1024.0 * 1024.0)
@@ -100,6 +110,13 @@ struct grf_sampler {
 	double lam_min;       /* most negative eigenvalue / largest */
 	int steps;            /* padding growths */
 	int mem_bound;        /* the growth stopped at max_mem */
+	int sep;              /* separable: embedded along x only */
+	size_t crows, ccols;  /* the half spectrum's layout */
+	double Mnorm;         /* the transforms' scale */
+	double *Sy;           /* sep: cny x cny square root of unit Ky */
+	size_t ldr;           /* sep: column stride of R (in-place r2c) */
+	size_t nR;            /* doubles of R */
+	double *ky;           /* sep: unit Ky's first column */
 	fftw_plan fwd, bwd;
 	/* stream */
 	grf_stream *st;
@@ -113,6 +130,7 @@ typedef struct ws {
 	double *f;            /* the field at the nf nodes */
 	double *zd;           /* n: the draw at the data */
 	double *w;            /* dense: nf normals */
+	double *T;            /* fft sep: the field on the lattice rows */
 	float *buf;           /* threads > 1: nx ny floats */
 } ws;
 
@@ -384,29 +402,39 @@ lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
 	return 0;
 }
 
-/* Bytes of the fft plan for an mx x my padding. */
+/* Bytes of the fft plan for an mx x my padding (sep: my = cny, the
+ * spectrum along x alone, plus the cross-track square root). */
 static double
 fft_mem(const grf_sampler *s, size_t mx, size_t my)
 {
-	double M = (double)mx * (double)my;
-	double half = (double)(mx / 2 + 1) * (double)(my / 2 + 1);
-	double wsb = M * 8 + (double)mx * (double)(my / 2 + 1) * 16 +
-	    (double)s->nf * 8 + (double)s->n * 8;
+	double M = (double)mx * (double)my, crow, spec, wsb;
 	int T = s->o.threads > 1 ? s->o.threads : 1;
 
+	if (s->sep) {
+		crow = (double)(mx / 2 + 1);
+		spec = crow + 2 * (double)my * (double)my + (double)my;
+	} else {
+		crow = (double)mx;
+		spec = (double)(mx / 2 + 1) * (double)(my / 2 + 1);
+	}
+	wsb = (s->sep ? 0 : M * 8) + crow * (double)(s->sep ? my : my / 2 +
+	    1) * 16 + (double)s->nf * 8 + (double)s->n * 8;
+	if (s->sep)
+		wsb += (double)s->cnx * (double)my * 8;
 	if (T > 1)
 		wsb += (double)s->g.nx * (double)s->g.ny * 4;
-	return 2 * half * 8 + (double)s->n * (double)s->n * 8 + T * wsb;
+	return 2 * spec * 8 + (double)s->n * (double)s->n * 8 + T * wsb;
 }
 
 /* The eigenvalues of the embedding on mx x my (even or 1): c on the
  * half grid hx x hy, then a DCT-I per dimension of size > 1, which is
  * the DFT of the even extension (FFTW REDFT00).  Fills s->sq with
- * lambda (not yet rooted); returns the minimum / maximum ratio and the
- * clipped mass fraction. */
+ * lambda (not yet rooted); returns the minimum / maximum ratio, the
+ * clipped mass fraction, and the kernel's relative size at the far end
+ * of each axis (tail[0] x, tail[1] y: what growing that axis cures). */
 static int
 embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
-    double *clip, rq_err *e)
+    double *clip, double *tail, rq_err *e)
 {
 	size_t hx = mx > 1 ? mx / 2 + 1 : 1, hy = my > 1 ? my / 2 + 1 : 1;
 	size_t i, j;
@@ -447,6 +475,8 @@ embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
 				    NULL);
 			}
 	}
+	tail[0] = hx > 1 ? fabs(c[(hx - 1) * hy]) / c[0] : 0;
+	tail[1] = hy > 1 ? fabs(c[hy - 1]) / c[0] : 0;
 	if (hx > 1)
 		dims[rank++] = (int)hx;
 	if (hy > 1)
@@ -482,24 +512,74 @@ embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
 	return RQ_OK;
 }
 
+/* Separable kernel: the unit cross-track covariance Ky (cny x cny,
+ * Toeplitz, s->ky its first column) and its symmetric square root Sy =
+ * Q diag(sqrt(lambda)) Q^T (LAPACKE dsyevd; eigenvalues below 0 are
+ * round-off of a covariance and taken as 0). */
+static int
+setup_cross(grf_sampler *s, rq_err *e)
+{
+	size_t n = s->cny, i, j, k;
+	double *Q = malloc(n * n * sizeof *Q), *lam = malloc(n * sizeof *lam);
+
+	s->ky = malloc(n * sizeof *s->ky);
+	s->Sy = malloc(n * n * sizeof *s->Sy);
+	if (!Q || !lam || !s->ky || !s->Sy) {
+		free(Q);
+		free(lam);
+		return oom(e);
+	}
+	for (i = 0; i < n; i++)
+		s->ky[i] = grf_kernel_factor(&s->k, 1, (double)i * s->g.dy, NULL);
+	for (j = 0; j < n; j++)
+		for (i = 0; i < n; i++)
+			Q[i + j * n] = s->ky[i > j ? i - j : j - i];
+	if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'L', (lapack_int)n, Q,
+	    (lapack_int)n, lam) != 0) {
+		free(Q);
+		free(lam);
+		return rq_err_set(e, RQ_ECOMPUTE, "the cross-track covariance "
+		    "of %zu nodes could not be diagonalised", n);
+	}
+	for (k = 0; k < n; k++)
+		lam[k] = lam[k] > 0 ? sqrt(lam[k]) : 0;
+	for (j = 0; j < n; j++)
+		for (i = 0; i <= j; i++) {
+			double t = 0;
+			for (k = 0; k < n; k++)
+				t += Q[i + k * n] * lam[k] * Q[j + k * n];
+			s->Sy[i + j * n] = s->Sy[j + i * n] = t;
+		}
+	free(Q);
+	free(lam);
+	return RQ_OK;
+}
+
 /* Chooses the padding (growing it until the embedding is non-negative
  * definite), roots the spectrum, places the data and plans the FFTs.
- * Returns RQ_OK, 1 when the embedding stays indefinite (and !approx;
- * the figures in s->clipped, s->lam_min), or an error. */
+ * Separable kernels on up to FFT_SEP_MAX_NY lateral nodes are embedded
+ * along x alone (s->sep), their cross-track factor applied exactly by
+ * its symmetric square root.  Returns RQ_OK, 1 when the embedding stays
+ * indefinite (and !approx; the figures in s->clipped, s->lam_min), or an
+ * error. */
 static int
 setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 {
-	size_t mx, my, i, j, M;
-	double ratio = 0, clip = 0, grow = 1;
+	size_t mx, my, i, j, M, cols;
+	double ratio = 0, clip = 0, grow[2] = { 1, 1 }, tail[2] = { 0, 0 };
 	int rc, step;
 	double *R;
 	fftw_complex *C;
 
+	s->sep = grf_kernel_separable(s->k.kind) && s->dim == 2 &&
+	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY;
 	for (step = 0;; step++) {
 		mx = s->cnx > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cnx
-		    - 1) * grow)) : 1;
+		    - 1) * grow[0])) : 1;
 		my = s->cny > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cny
-		    - 1) * grow)) : 1;
+		    - 1) * grow[1])) : 1;
+		if (s->sep)
+			my = s->cny;
 		if (s->o.max_mem > 0 && fft_mem(s, mx, my) > s->o.max_mem) {
 			if (step == 0) {
 				s->mem = fft_mem(s, mx, my);
@@ -511,14 +591,20 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 			s->mem_bound = 1;
 			break;  /* cannot grow further: judge the last one */
 		}
-		if ((rc = embed_spectrum(s, mx, my, &ratio, &clip, e)))
+		if ((rc = embed_spectrum(s, mx, s->sep ? 1 : my, &ratio, &clip,
+		    tail, e)))
 			return rc;
 		s->mx = mx;
 		s->my = my;
 		s->steps = step;
 		if (ratio >= -EMBED_ROUNDOFF || step == EMBED_MAX_STEPS)
 			break;
-		grow *= EMBED_GROW;
+		/* grow the axes along which the kernel is still sizeable at
+		 * the wrap-around (within EMBED_TAIL_SHARE of the larger) */
+		if (tail[0] >= EMBED_TAIL_SHARE * tail[1])
+			grow[0] *= EMBED_GROW;
+		if (tail[1] >= EMBED_TAIL_SHARE * tail[0])
+			grow[1] *= EMBED_GROW;
 	}
 	s->lam_min = ratio;
 	s->clipped = ratio < -EMBED_ROUNDOFF ? clip : 0;
@@ -527,13 +613,29 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 	mx = s->mx;
 	my = s->my;
 	s->hx = mx > 1 ? mx / 2 + 1 : 1;
-	s->mh = my / 2 + 1;
+	if (s->sep) {
+		s->mh = 1;                /* spectrum: along x only */
+		s->crows = mx / 2 + 1;    /* r2c along x of each column */
+		s->ccols = my;
+		s->Mnorm = (double)mx;
+		s->ldr = 2 * s->crows;    /* the in-place r2c's padded column */
+		s->nR = s->ldr * my;
+		if ((rc = setup_cross(s, e)))
+			return rc;
+	} else {
+		s->mh = my / 2 + 1;
+		s->crows = mx;
+		s->ccols = s->mh;
+		s->Mnorm = (double)mx * (double)my;
+		s->ldr = mx;
+		s->nR = mx * my;
+	}
 	M = mx * my;
 	/* sqrt(lambda) / M: the FFTW transforms are unnormalised */
 	for (i = 0; i < s->hx; i++)
 		for (j = 0; j < s->mh; j++) {
 			double *l = &s->sq[i * s->mh + j];
-			*l = *l > 0 ? sqrt(*l) / (double)M : 0;
+			*l = *l > 0 ? sqrt(*l) / s->Mnorm : 0;
 		}
 	s->mem = fft_mem(s, mx, my);
 	if (s->n) {
@@ -541,18 +643,31 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		if (!s->dnode)
 			return oom(e);
 		for (i = 0; i < s->n; i++)
-			s->dnode[i] = (size_t)di[i] * my + (size_t)dj[i];
+			s->dnode[i] = s->sep ? (size_t)dj[i] * s->ldr +
+			    (size_t)di[i] :
+			    (size_t)di[i] * my + (size_t)dj[i];
 	}
 	/* plans on scratch arrays: fftw_malloc aligns every array alike, so
 	 * the plans apply to each workspace (fftw_execute_dft_r2c) */
-	R = fftw_malloc(M * sizeof *R);
-	C = fftw_malloc(mx * s->mh * sizeof *C);
+	cols = s->crows * s->ccols;
+	R = fftw_malloc(s->nR * sizeof *R);
+	C = s->sep ? (fftw_complex *)R : fftw_malloc(cols * sizeof *C);
 	if (!R || !C) {
 		fftw_free(R);
-		fftw_free(C);
+		if (!s->sep)
+			fftw_free(C);
 		return oom(e);
 	}
-	if (my > 1) {
+	(void)M;
+	if (s->sep) {
+		/* column layout R[iy ldr + ix]: each x-line contiguous,
+		 * transformed in place */
+		int n0 = (int)mx;
+		s->fwd = fftw_plan_many_dft_r2c(1, &n0, (int)my, R, NULL, 1,
+		    (int)s->ldr, C, NULL, 1, (int)s->crows, FFTW_ESTIMATE);
+		s->bwd = fftw_plan_many_dft_c2r(1, &n0, (int)my, C, NULL, 1,
+		    (int)s->crows, R, NULL, 1, (int)s->ldr, FFTW_ESTIMATE);
+	} else if (my > 1) {
 		s->fwd = fftw_plan_dft_r2c_2d((int)mx, (int)my, R, C,
 		    FFTW_ESTIMATE);
 		s->bwd = fftw_plan_dft_c2r_2d((int)mx, (int)my, C, R,
@@ -562,7 +677,8 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		s->bwd = fftw_plan_dft_c2r_1d((int)mx, C, R, FFTW_ESTIMATE);
 	}
 	fftw_free(R);
-	fftw_free(C);
+	if (!s->sep)
+		fftw_free(C);
 	if (!s->fwd || !s->bwd)
 		return rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan a %zu x "
 		    "%zu transform", mx, my);
@@ -573,20 +689,33 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 static void
 fft_scale(const grf_sampler *s, fftw_complex *C, int power)
 {
-	size_t kx, ky, mx = s->mx, mh = s->mh;
-	double M = (double)mx * (double)s->my;
+	size_t kx, ky, mx = s->mx, mh = s->mh, nc = s->ccols;
+	double M = s->Mnorm;
 
-	for (kx = 0; kx < mx; kx++) {
+	if (s->sep) {
+		/* column iy holds kx = 0 .. mx/2 of x-line iy */
+		for (ky = 0; ky < nc; ky++) {
+			double *c = (double *)(C + ky * s->crows);
+			for (kx = 0; kx < s->crows; kx++) {
+				double l = power == 1 ? s->sq[kx] : s->sq[kx] *
+				    s->sq[kx] * M;
+				c[2 * kx] *= l;
+				c[2 * kx + 1] *= l;
+			}
+		}
+		return;
+	}
+	for (kx = 0; kx < s->crows; kx++) {
 		size_t h = kx < s->hx ? kx : mx - kx;
 		const double *q = s->sq + h * mh;
-		double *c = (double *)(C + kx * mh); /* re, im pairs */
+		double *c = (double *)(C + kx * nc); /* re, im pairs */
 		if (power == 1)
-			for (ky = 0; ky < mh; ky++) {
+			for (ky = 0; ky < nc; ky++) {
 				c[2 * ky] *= q[ky];
 				c[2 * ky + 1] *= q[ky];
 			}
 		else
-			for (ky = 0; ky < mh; ky++) {
+			for (ky = 0; ky < nc; ky++) {
 				double l = q[ky] * q[ky] * M;
 				c[2 * ky] *= l;
 				c[2 * ky + 1] *= l;
@@ -598,32 +727,64 @@ fft_scale(const grf_sampler *s, fftw_complex *C, int power)
  * node `node` takes normal `node`, every other padded node p normal
  * GRF_NOISE_PAD + p. */
 static void
-fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index)
+noise_row(const grf_sampler *s, size_t ix, double *row, uint64_t seed,
+    uint64_t index)
 {
-	size_t ix, mx = s->mx, my = s->my, nx = s->g.nx;
-	size_t ny = s->dim == 2 ? s->g.ny : 1;
+	size_t my = s->my, nx = s->g.nx, ny = s->dim == 2 ? s->g.ny : 1;
+	uint64_t p0 = GRF_NOISE_PAD + (uint64_t)ix * my;
 
-	for (ix = 0; ix < mx; ix++) {
-		double *row = R + ix * my;
-		uint64_t p0 = GRF_NOISE_PAD + (uint64_t)ix * my;
-		if (ix < s->ox || ix >= s->ox + nx) {
-			rng_normal_fill(seed, index, p0, my, row);
-			continue;
-		}
-		rng_normal_fill(seed, index, p0, s->oy, row);
-		rng_normal_fill(seed, index, (uint64_t)(ix - s->ox) * ny, ny,
-		    row + s->oy);
-		rng_normal_fill(seed, index, p0 + s->oy + ny,
-		    my - s->oy - ny, row + s->oy + ny);
+	if (ix < s->ox || ix >= s->ox + nx) {
+		rng_normal_fill(seed, index, p0, my, row);
+		return;
 	}
+	rng_normal_fill(seed, index, p0, s->oy, row);
+	rng_normal_fill(seed, index, (uint64_t)(ix - s->ox) * ny, ny,
+	    row + s->oy);
+	rng_normal_fill(seed, index, p0 + s->oy + ny, my - s->oy - ny,
+	    row + s->oy + ny);
 }
 
-/* f += the grid part of the padded array R. */
+/* Rows of noise per block when scattered into the column layout. */
+#define NOISE_BLOCK 16
+
 static void
-fft_gather(const grf_sampler *s, const double *R, double *f)
+fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
+    double *tmp)
+{
+	size_t ix, mx = s->mx, my = s->my;
+
+	if (s->sep) {
+		/* the same numbers as the row layout, written by columns */
+		for (ix = 0; ix < mx; ix += NOISE_BLOCK) {
+			size_t b = mx - ix < NOISE_BLOCK ? mx - ix : NOISE_BLOCK;
+			size_t r, iy;
+			for (r = 0; r < b; r++)
+				noise_row(s, ix + r, tmp + r * my, seed, index);
+			for (iy = 0; iy < my; iy++)
+				for (r = 0; r < b; r++)
+					R[iy * s->ldr + ix + r] = tmp[r * my + iy];
+		}
+		return;
+	}
+	for (ix = 0; ix < mx; ix++)
+		noise_row(s, ix, R + ix * my, seed, index);
+}
+
+/* f += the grid part of the padded array R (ld its leading dimension
+ * in the column layout: mx for R, cnx for the lattice array T). */
+static void
+fft_gather(const grf_sampler *s, const double *R, size_t ld, double *f)
 {
 	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
 
+	if (s->sep) {
+		for (iy = 0; iy < ny; iy++) {
+			const double *col = R + (iy + s->oy) * ld + s->ox;
+			for (ix = 0; ix < s->g.nx; ix++)
+				f[ix * ny + iy] += col[ix];
+		}
+		return;
+	}
 	for (ix = 0; ix < s->g.nx; ix++) {
 		const double *row = R + (ix + s->ox) * s->my + s->oy;
 		double *out = f + ix * ny;
@@ -632,15 +793,24 @@ fft_gather(const grf_sampler *s, const double *R, double *f)
 	}
 }
 
-/* R = K_PD b as a convolution with the embedding (P the padded grid). */
+/* R = K_PD b as a convolution with the embedding (P the padded grid);
+ * separable: b spread across y by Ky first, then convolved along x. */
 static void
 fft_kriging(const grf_sampler *s, ws *w, const double *b)
 {
-	size_t i;
+	size_t i, iy, ny = s->my;
 
-	memset(w->R, 0, s->mx * s->my * sizeof *w->R);
-	for (i = 0; i < s->n; i++)
-		w->R[s->dnode[i]] += b[i];
+	memset(w->R, 0, s->nR * sizeof *w->R);
+	for (i = 0; i < s->n; i++) {
+		if (s->sep) {
+			size_t jy = s->dnode[i] / s->ldr;
+			size_t ix = s->dnode[i] % s->ldr;
+			for (iy = 0; iy < ny; iy++)
+				w->R[iy * s->ldr + ix] += b[i] * s->ky[iy > jy ?
+				    iy - jy : jy - iy];
+		} else
+			w->R[s->dnode[i]] += b[i];
+	}
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
 	fft_scale(s, w->C, 2);
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
@@ -650,11 +820,19 @@ static void
 mean_fill(const grf_sampler *s, double *f)
 {
 	double x[GRF_MAX_DIM];
-	size_t i;
+	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
 
-	for (i = 0; i < s->nf; i++) {
-		node_x(s, i, x);
-		f[i] = mean_at(s->m, x);
+	if (s->m->nbeta == 0) {
+		memset(f, 0, s->nf * sizeof *f);
+		return;
+	}
+	for (ix = 0; ix < s->g.nx; ix++) {
+		x[0] = s->g.x0 + (double)ix * s->g.dx;
+		for (iy = 0; iy < ny; iy++) {
+			if (s->dim == 2)
+				x[1] = s->g.y0 + (double)iy * s->g.dy;
+			f[ix * ny + iy] = mean_at(s->m, x);
+		}
 	}
 }
 
@@ -663,26 +841,41 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 {
 	size_t i, n = s->n;
 	double sn = sqrt(s->m->nugget);
+	const double *Z = w->R;
+	size_t ld = s->ldr;
 
-	fft_noise(s, w->R, seed, index);
+	fft_noise(s, w->R, seed, index, w->T);
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
 	fft_scale(s, w->C, 1);
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
+	if (s->sep) {
+		/* the cross-track factor on the lattice rows: T = R_lat Sy
+		 * (column layout: R_lat is cnx x cny with leading dim mx) */
+		cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans,
+		    (int)s->cnx, (int)s->my, (int)s->my, 1.0, w->R,
+		    (int)s->ldr, s->Sy, (int)s->my, 0.0, w->T, (int)s->cnx);
+		Z = w->T;
+		ld = s->cnx;
+	}
 	mean_fill(s, w->f);
-	fft_gather(s, w->R, w->f);
+	fft_gather(s, Z, ld, w->f);
 	if (n == 0)
 		return;
 	/* kriging the residual: b = alpha - (K_DD + nugget I)^-1 (f_u,D +
 	 * eps), f += K_GD b */
-	for (i = 0; i < n; i++)
-		w->zd[i] = w->R[s->dnode[i]] + sn * rng_normal_at(seed, index,
+	for (i = 0; i < n; i++) {
+		size_t q = s->dnode[i];
+		if (s->sep)    /* R index jy mx + ix -> T index jy cnx + ix */
+			q = q / s->ldr * s->cnx + q % s->ldr;
+		w->zd[i] = Z[q] + sn * rng_normal_at(seed, index,
 		    GRF_NOISE_DATA + i);
+	}
 	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
 	    (lapack_int)n, w->zd, (lapack_int)n);
 	for (i = 0; i < n; i++)
 		w->zd[i] = s->alpha[i] - w->zd[i];
 	fft_kriging(s, w, w->zd);
-	fft_gather(s, w->R, w->f);
+	fft_gather(s, w->R, s->ldr, w->f);
 }
 
 /* ---------------------------------------------------------------- */
@@ -791,8 +984,10 @@ ws_free(ws *w)
 {
 	if (!w)
 		return;
+	if ((void *)w->C != (void *)w->R)
+		fftw_free(w->C);
 	fftw_free(w->R);
-	fftw_free(w->C);
+	free(w->T);
 	free(w->f);
 	free(w->zd);
 	free(w->w);
@@ -813,9 +1008,13 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 	if (!w->f || !w->zd)
 		goto fail;
 	if (s->method == GRF_METHOD_FFT) {
-		w->R = fftw_malloc(s->mx * s->my * sizeof *w->R);
-		w->C = fftw_malloc(s->mx * s->mh * sizeof *w->C);
+		w->R = fftw_malloc(s->nR * sizeof *w->R);
+		w->C = s->sep ? (fftw_complex *)w->R :    /* in place */
+		    fftw_malloc(s->crows * s->ccols * sizeof *w->C);
 		if (!w->R || !w->C)
+			goto fail;
+		if (s->sep && !(w->T = malloc((s->cnx > NOISE_BLOCK ? s->cnx :
+		    NOISE_BLOCK) * s->my * sizeof *w->T)))
 			goto fail;
 	} else if (s->method == GRF_METHOD_DENSE &&
 	    !(w->w = malloc(s->nf * sizeof *w->w)))
@@ -1077,6 +1276,8 @@ grf_sampler_free(grf_sampler *s)
 	free(s->var);
 	free(s->Lp);
 	fftw_free(s->sq);
+	free(s->Sy);
+	free(s->ky);
 	free(s->dnode);
 	if (s->fwd)
 		fftw_destroy_plan(s->fwd);
@@ -1156,7 +1357,7 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 				return rc;
 			}
 			fft_kriging(s, w, s->alpha);
-			fft_gather(s, w->R, f);
+			fft_gather(s, w->R, s->ldr, f);
 			ws_free(w);
 		}
 	}

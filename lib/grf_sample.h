@@ -28,7 +28,11 @@
  *           eps), with f_u drawn jointly at the grid and the data, which
  *           must lie on the grid lattice; K_GD times a vector is an FFT
  *           convolution with the same embedding, so a realization costs
- *           four FFTs of the padded grid plus O(n^2).
+ *           four FFTs of the padded grid plus O(n^2).  A separable kernel
+ *           (se, ou) on up to 512 lateral nodes is embedded along x only
+ *           and its cross-track factor applied exactly by the symmetric
+ *           square root of Ky (K = Kx (x) Ky, so C^1/2 = Cx^1/2 (x)
+ *           Ky^1/2): half the noise and transform of a 2-D embedding.
  *   stream  kernels Markov along x (ou in 1-D and 2-D, matern12/32/52 on
  *           profiles): slice by slice by their state-space recursions,
  *           conditioned by kriging (lib/grf_stream.h); memory a few

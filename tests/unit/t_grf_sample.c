@@ -9,7 +9,7 @@
  *     entry by entry within MC_Z standard errors;
  *   - the posterior variance at a datum (analytic for one datum), the
  *     prior variance sigma2;
- *   - determinism: rng_normal_fill against rng_normal_at, threads 1 = 2,
+ *   - determinism: threads 1 = 3,
  *     realization k independent of how many are drawn;
  *   - the embedding's failure and --approx, nonstationary kernels, the
  *     memory refusal.
@@ -229,26 +229,6 @@ new_sampler(grf_sampler **s, const grf_model *m, const grf_grid *g,
 }
 
 /* ---- tests ---- */
-
-static void
-test_rng_fill(void)
-{
-	double a[37];
-	size_t i0, i, bad = 0;
-
-	for (i0 = 0; i0 < 6; i0++) {
-		size_t n;
-		for (n = 0; n <= 37; n += 7) {
-			rng_normal_fill(11, 3, i0 + ((uint64_t)1 << 48), n, a);
-			for (i = 0; i < n; i++)
-				if (a[i] != rng_normal_at(11, 3, i0 +
-				    ((uint64_t)1 << 48) + i))
-					bad++;
-		}
-	}
-	OK(bad == 0, "rng_normal_fill equals rng_normal_at bit for bit at "
-	    "every start and length (%zu differ)", bad);
-}
 
 static void
 test_mean_reference(const char *what, grf_model *m, const grf_grid *g,
@@ -614,7 +594,7 @@ test_failures(void)
 	/* memory refusal with the estimate */
 	model_init(&m, GRF_SE, 2, 1, ell, 0);
 	{
-		grf_grid g4 = { 0, 0, 0.01, 0.01, 2000, 400 };
+		grf_grid g4 = { 0, 0, 0.01, 0.01, 8000, 400 };
 		o.method = GRF_METHOD_AUTO;
 		o.max_mem = 64.0 * 1024 * 1024;
 		rc = grf_sampler_new(&s, &m, &g4, &o, &e);
@@ -653,7 +633,6 @@ main(void)
 	peer_case pc[NPEER];
 	int i;
 
-	test_rng_fill();
 	for (i = 0; i < 3; i++) {
 		char what[64];
 		model_se2(&m, kinds[i], &g);

@@ -70,5 +70,20 @@ main(void)
 	NEAR(s, 0, 5 / sqrt((double)n), "normal mean 0 (5 sd)");
 	NEAR(s2, 1, 5 * sqrt(2.0 / n), "normal variance 1 (5 sd)");
 	NEAR(s4, 3, 5 * sqrt(96.0 / n), "normal 4th moment 3 (5 sd)");
+	{
+		/* rng_normal_fill: a run of rng_normal_at, bit for bit, from
+		 * even and odd starts, of even and odd lengths */
+		double a[37];
+		size_t i0, n, i, bad = 0;
+		for (i0 = 0; i0 < 6; i0++)
+			for (n = 0; n <= 37; n += 7) {
+				uint64_t c0 = i0 + ((uint64_t)1 << 48);
+				rng_normal_fill(11, 3, c0, n, a);
+				for (i = 0; i < n; i++)
+					bad += a[i] != rng_normal_at(11, 3, c0 + i);
+			}
+		OK(bad == 0, "rng_normal_fill = rng_normal_at at every start and "
+		    "length (%zu differ)", bad);
+	}
 	return tap_done();
 }

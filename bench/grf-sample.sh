@@ -1,0 +1,118 @@
+#!/bin/sh
+# bench/grf-sample.sh — grf-sample's methods side by side with the peers,
+# in one run, on road grids of N = 10^3 .. 10^7 points (81 lateral nodes
+# at 5 cm, 4 m wide; x at 2 cm), for the SE model fitted to the Belgian
+# block (sigma2 5.8e-4 m^2, ell 0.23 m x 0.69 m) and its OU twin:
+#   fft, dense (N <= 6000), stream (ou), prior and conditional (data: three
+#   lateral lines at y = 0.8, 2.0, 3.2 m, every 2 m along x, on the grid
+#   lattice), 4 realizations each: wall and CPU seconds, points per second
+#   (4 N / wall, and / CPU: the machine is shared), peak RSS;
+#   scikit-learn sample_y (dense N x N covariance: runs at N <= 10^4,
+#   8 N^2 bytes beyond), R RandomFields::RFsimulate (prior and
+#   conditional) and gstat::krigeSimCE (conditional), one realization.
+# Then the issue's goals on the 1-mile x 4 m road at 2 cm x 5 cm (6.5 M
+# points): conditional draw time (fft se, stream ou) and stream's peak
+# RSS (/usr/bin/time -v).
+set -eu
+top=$(cd "$(dirname "$0")/.." && pwd)
+BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
+work=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-bench.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+PY=/usr/bin/python3
+# one core for everyone: the peers' BLAS too (grf-sample makes its own
+# BLAS serial); compare pts/s/cpu, the machine may be shared
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+NS=${GRF_SAMPLE_NS:-"1000 10000 100000 1000000 10000000"}
+PEER_TIMEOUT=${PEER_TIMEOUT:-600}
+have_sk=0; $PY -c 'import sklearn' 2>/dev/null && have_sk=1
+have_rf=0; Rscript -e 'suppressMessages(library(RandomFields))' 2>/dev/null && have_rf=1
+have_gs=0; Rscript -e 'suppressMessages({library(gstat); library(sp)})' 2>/dev/null && have_gs=1
+S2=0.00058 LX=0.23 LY=0.69 NUG=3.2e-05 DX=0.02 DY=0.05 NY=81
+
+model() { # kernel [data.csv]
+	printf '# format = grf-model 1\n# kernel = %s\n# dims = 2\n# mean = const\n' "$1"
+	printf '# beta = 2.1\n# sigma2 = %s\n# ell = %s,%s\n# nugget = %s\nx,y,z\n' $S2 $LX $LY $NUG
+	[ $# -lt 2 ] || sed 1d "$2"
+}
+data() { # nx: three lines every 2 m on the 2 cm lattice (at least 3 x's)
+	awk -v nx="$1" -v dx=$DX 'BEGIN { X = (nx - 1) * dx; K = int(X / 2); if (K < 3) K = 3
+		print "x,y,z"
+		for (k = 0; k < K; k++) { i = int((nx - 1) * (k + 0.5) / K); x = i * dx
+			printf "%.2f,0.8,%.6f\n%.2f,2,%.6f\n%.2f,3.2,%.6f\n", x, 2.1 + 0.02 * sin(x), x, 2.1 - 0.01 * cos(x), x, 2.1 + 0.015 * sin(2 * x) } }'
+}
+run() { # label N reps args... : wall cpu pts/s(wall) pts/s(cpu) rss
+	lab=$1 n=$2 reps=$3; shift 3
+	if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" "$@" -n $reps -o /dev/null 2> err.txt; then
+		read -r w u s m < t.txt
+		awk -v l="$lab" -v n=$n -v r=$reps -v w=$w -v u=$u -v s=$s -v m=$m 'BEGIN {
+			c = u + s; printf "%-26s %9d %8.2f %8.2f %10.3g %10.3g %7.0f\n", l, n, w, c, r * n / w, r * n / (c > 0 ? c : 1e-3), m / 1024 }'
+	else
+		printf '%-26s %9d failed: %s\n' "$lab" $n "$(head -c 150 err.txt)"
+	fi
+}
+peer() { # label N command... (prints the peer's seconds for one draw)
+	lab=$1 n=$2; shift 2
+	out=$(timeout "$PEER_TIMEOUT" "$@" 2>/dev/null | tail -n 1) || out="failed: timeout ${PEER_TIMEOUT} s or error"
+	case $out in
+	seconds*) set -- ${out#seconds }
+		awk -v l="$lab" -v n=$n -v w=$1 -v c=$2 'BEGIN { printf "%-26s %9d %8.2f %8.2f %10.3g %10.3g\n", l, n, w, c, n / w, n / (c > 0 ? c : 1e-3) }' ;;
+	*) printf '%-26s %9d %s\n' "$lab" $n "$out" ;;
+	esac
+}
+
+model se > se.grf
+model ou > ou.grf
+echo "== points per second vs N (4 realizations; peers 1)"
+printf '%-26s %9s %8s %8s %10s %10s %7s\n' method N wall_s cpu_s pts/s pts/s/cpu rss_MB
+for N in $NS; do
+	nx=$(( (N + NY / 2) / NY )); [ $nx -ge 2 ] || nx=2
+	X=$(awk -v n=$nx -v d=$DX 'BEGIN { printf "%.2f", (n - 1) * d }')
+	G="-R 0/$X/0/4 -I $DX/$DY"
+	pts=$((nx * NY))
+	data $nx > d.csv
+	model se d.csv > sec.grf
+	model ou d.csv > ouc.grf
+	run "fft se prior" $pts 4 -m se.grf $G --prior --method fft
+	run "fft se conditional" $pts 4 -m sec.grf $G --method fft
+	run "stream ou prior" $pts 4 -m ou.grf $G --prior --method stream
+	run "stream ou conditional" $pts 4 -m ouc.grf $G --method stream
+	run "fft ou prior" $pts 4 -m ou.grf $G --prior --method fft
+	if [ $pts -le 6000 ]; then
+		run "dense se prior" $pts 4 -m se.grf $G --prior --method dense
+		run "dense se conditional" $pts 4 -m sec.grf $G --method dense
+	fi
+	if [ $have_sk = 1 ]; then
+		if [ $pts -le 11000 ]; then
+			peer "sklearn sample_y prior" $pts $PY "$top/bench/peer_sklearn_sample.py" $nx $NY $DX $DY $S2 $LX $LY
+			peer "sklearn sample_y cond." $pts $PY "$top/bench/peer_sklearn_sample.py" $nx $NY $DX $DY $S2 $LX $LY d.csv $NUG
+		else
+			awk -v n=$pts 'BEGIN { printf "%-26s %9d not run: the covariance alone is %.0f GiB\n", "sklearn sample_y", n, 8 * n * n / 2^30 }'
+		fi
+	else
+		echo "scikit-learn not installed: peer skipped"
+	fi
+	if [ $have_rf = 1 ] && [ $pts -le 1100000 ]; then
+		peer "RandomFields prior" $pts Rscript "$top/bench/peer_r_sample.R" rf $nx $NY $DX $DY $S2 $LX $LY
+		[ $pts -gt 1100 ] || peer "RandomFields conditional" $pts Rscript "$top/bench/peer_r_sample.R" rf $nx $NY $DX $DY $S2 $LX $LY d.csv $NUG
+	fi
+	if [ $have_gs = 1 ] && [ $pts -le 1100000 ]; then
+		peer "gstat krigeSimCE cond." $pts Rscript "$top/bench/peer_r_sample.R" gstat $nx $NY $DX $DY $S2 $LX $LY d.csv $NUG
+	fi
+done
+
+echo "== the 1-mile x 4 m road at 2 cm x 5 cm, conditional, one realization"
+nx=80468
+data $nx > road.csv
+model se road.csv > road_se.grf
+model ou road.csv > road_ou.grf
+echo "data: $(($(wc -l < road.csv) - 1)) points (three lines every 2 m)"
+for m in "fft road_se.grf" "stream road_ou.grf"; do
+	set -- $m
+	/usr/bin/time -v "$BIN/grf-sample" -v -m $2 -R 0/1609.34/0/4 -I $DX/$DY --method $1 -o road.rgrd 2> tv.txt
+	printf '%-8s %s: %s s wall, %s s user, peak RSS %s MB\n' $1 $2 \
+	    "$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' tv.txt)" \
+	    "$(sed -n 's/.*User time (seconds): //p' tv.txt)" \
+	    "$(awk '/Maximum resident set size/ { printf "%.0f", $NF / 1024 }' tv.txt)"
+	grep 'grf-sample:' tv.txt | sed 's/^/    /'
+done
