@@ -73,14 +73,14 @@ main(void)
 	{
 		/* rng_normal_fill: a run of rng_normal_at, bit for bit, from
 		 * even and odd starts, of even and odd lengths */
-		double a[37];
-		size_t i0, n, i, bad = 0;
+		double buf[37];
+		size_t i0, len, k, bad = 0;
 		for (i0 = 0; i0 < 6; i0++)
-			for (n = 0; n <= 37; n += 7) {
+			for (len = 0; len <= 37; len += 7) {
 				uint64_t c0 = i0 + ((uint64_t)1 << 48);
-				rng_normal_fill(11, 3, c0, n, a);
-				for (i = 0; i < n; i++)
-					bad += a[i] != rng_normal_at(11, 3, c0 + i);
+				rng_normal_fill(11, 3, c0, len, buf);
+				for (k = 0; k < len; k++)
+					bad += buf[k] != rng_normal_at(11, 3, c0 + k);
 			}
 		OK(bad == 0, "rng_normal_fill = rng_normal_at at every start and "
 		    "length (%zu differ)", bad);
