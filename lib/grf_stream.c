@@ -428,25 +428,21 @@ bridge(int m, double lambda, double d1, double d2, double *Ml, double *Mr,
 /* ---------------------------------------------------------------- */
 /* Plan. */
 
+/* The unit-variance x factor of the kernel at lag d (grf_kernel.h). */
 static double
 kx_unit(const grf_stream *s, double d)
 {
-	double u = fabs(d) * s->lambda;
+	double zero = 0;
 
-	switch (s->m) {
-	case 1:
-		return exp(-u);
-	case 2:
-		return (1 + u) * exp(-u);
-	default:
-		return (1 + u + u * u / 3) * exp(-u);
-	}
+	if (s->k.kind == GRF_OU)
+		return grf_kernel_factor(&s->k, 0, d, NULL);
+	return grf_kernel_eval(&s->k, &d, &zero, NULL) / s->k.sigma2;
 }
 
 static double
 ky_unit(const grf_stream *s, double d)
 {
-	return exp(-fabs(d) * s->k.inv_ell[1]);
+	return grf_kernel_factor(&s->k, 1, d, NULL);
 }
 
 typedef struct sort_key {
@@ -497,7 +493,8 @@ grf_stream_mem(const grf_kernel *k, long ny, long nd, size_t *per_draw)
 	    (k && k->dim == 2 ? nyz * ndz * sizeof(double) : 0) +
 	    ndz * (3 * sizeof(double) + 4 * sizeof(long) + sizeof(xstep) +
 	    sizeof(ynode));
-	draw = (4 * nyz * (size_t)m + 5 * nyz + 2 * ndz) * sizeof(double) +
+	draw = (4 * nyz * (size_t)m + 5 * nyz + (m == 1 ? nyz * ndz : 0) +
+	    2 * ndz) * sizeof(double) +
 	    ndz * (2 * sizeof(double) + 3 * sizeof(long));
 	if (per_draw)
 		*per_draw = draw;
@@ -826,7 +823,9 @@ grf_stream_new(grf_stream **out, const grf_kernel *k, double x0,
 
 typedef struct work {
 	double *ua, *ub, *sa, *sb;   /* grid states, x-step states */
-	double *g, *z, *corr, *cl, *cr;
+	double *g, *z, *corr, *lf, *pk; /* profiles */
+	double *bk;                  /* ou correction, right sums per step */
+	long kl;                     /* last step folded into lf */
 	double *fd, *r;
 	double *uh, *fh;             /* y-node processes and values */
 	long *uhk, *fhk, *stack;
@@ -844,11 +843,12 @@ work_new(const grf_stream *s, work *w, rq_err *e)
 {
 	size_t nm = (size_t)s->ny * (size_t)s->m, ny = (size_t)s->ny;
 	size_t nd = (size_t)s->nd, nyd = (size_t)s->nyd;
+	size_t nb = s->m == 1 ? (size_t)s->nxs * ny : 0;
 	double *p;
 	long *q;
 
 	memset(w, 0, sizeof *w);
-	w->ua = malloc((4 * nm + 5 * ny + 2 * nd + 2 * nyd + 1) *
+	w->ua = malloc((4 * nm + 5 * ny + nb + 2 * nd + 2 * nyd + 1) *
 	    sizeof(double));
 	w->uhk = malloc((3 * nyd + 1) * sizeof(long));
 	if (!w->ua || !w->uhk) {
@@ -863,9 +863,10 @@ work_new(const grf_stream *s, work *w, rq_err *e)
 	w->g = p += nm;
 	w->z = p += ny;
 	w->corr = p += ny;
-	w->cl = p += ny;
-	w->cr = p += ny;
-	w->fd = p += ny;
+	w->lf = p += ny;
+	w->pk = p += ny;
+	w->bk = p += ny;
+	w->fd = p += nb;
 	w->r = p += nd;
 	w->uh = p += nd;
 	w->fh = p += nyd;
@@ -1073,27 +1074,80 @@ corr_direct(const grf_stream *s, double x, const double *r, double *out)
 	}
 }
 
+/* Profile sigma2 sum_{d in x-step k} r_d ky(y_iy - y_d) into out. */
+static void
+step_profile(const grf_stream *s, long k, const double *r, double *out)
+{
+	const xstep *x = &s->xst[k];
+	long d, j, ny = s->ny;
+
+	memset(out, 0, (size_t)ny * sizeof *out);
+	for (d = x->d0; d < x->d0 + x->nd; d++) {
+		double wgt = s->k.sigma2 * r[d];
+		if (s->dim == 1) {
+			out[0] += wgt;
+			continue;
+		}
+		for (j = 0; j < ny; j++)
+			out[j] += wgt * s->Kyg[d * ny + j];
+	}
+}
+
+/* ou along x (m = 1): the correction c(x) = sum_k e^(-lambda |x - x_k|)
+ * P_k splits into the steps at or left of x, carried forward slice by
+ * slice (lf, with its last step kl), and those right of x, B_kr =
+ * sum_{k >= kr} e^(-lambda (x_k - x_kr)) P_k summed backward once per
+ * draw.  Exact, O(ny) per slice, every factor a decay (no overflow). */
+static void
+corr_prepare(const grf_stream *s, work *w, const double *r)
+{
+	long k, j, ny = s->ny;
+	double *b;
+
+	for (k = s->nxs - 1; k >= 0; k--) {
+		b = w->bk + k * ny;
+		step_profile(s, k, r, b);
+		if (k + 1 < s->nxs) {
+			double f = exp(-(s->xst[k + 1].x - s->xst[k].x) *
+			    s->lambda);
+			for (j = 0; j < ny; j++)
+				b[j] += f * b[ny + j];
+		}
+	}
+	memset(w->lf, 0, (size_t)ny * sizeof *w->lf);
+	w->kl = -1;
+}
+
 /* Kriging correction at slice ix into w->corr (zero without data). */
 static void
 correction(const grf_stream *s, work *w, long ix, const double *r)
 {
-	double x = s->x0 + (double)ix * s->dx, f;
-	long j, ny = s->ny;
+	double x = s->x0 + (double)ix * s->dx, fl, fr;
+	long j, ny = s->ny, kr;
 
 	memset(w->corr, 0, (size_t)ny * sizeof *w->corr);
-	if (s->nd == 0 || x < s->xdmin - s->xcut || x > s->xdmax + s->xcut)
+	if (s->nd == 0)
 		return;
-	if (s->m == 1 && (x <= s->xdmin || x >= s->xdmax)) {
-		/* outside the data kx factorises: exp(-|x - x_d|/ell) =
-		 * exp(-|x - x_edge|/ell) exp(-|x_edge - x_d|/ell) */
-		const double *c = x <= s->xdmin ? w->cl : w->cr;
-		f = exp(-fabs(x - (x <= s->xdmin ? s->xdmin : s->xdmax)) *
-		    s->lambda);
-		for (j = 0; j < ny; j++)
-			w->corr[j] = f * c[j];
+	if (s->m > 1) {
+		if (x >= s->xdmin - s->xcut && x <= s->xdmax + s->xcut)
+			corr_direct(s, x, r, w->corr);
 		return;
 	}
-	corr_direct(s, x, r, w->corr);
+	while (w->kl + 1 < s->nxs && s->xst[w->kl + 1].x <= x) {
+		long k = w->kl + 1;
+		fl = w->kl >= 0 ? exp(-(s->xst[k].x - s->xst[w->kl].x) *
+		    s->lambda) : 0;
+		step_profile(s, k, r, w->pk);
+		for (j = 0; j < ny; j++)
+			w->lf[j] = fl * w->lf[j] + w->pk[j];
+		w->kl = k;
+	}
+	kr = w->kl + 1;
+	fl = w->kl >= 0 ? exp(-(x - s->xst[w->kl].x) * s->lambda) : 0;
+	fr = kr < s->nxs ? exp(-(s->xst[kr].x - x) * s->lambda) : 0;
+	for (j = 0; j < ny; j++)
+		w->corr[j] = fl * w->lf[j] + (fr > 0 ? fr * w->bk[kr * ny + j] :
+		    0);
 }
 
 /* Pass 2: the grid again, corrected, to the callback.  r: the kriging
@@ -1108,12 +1162,8 @@ stream_pass(const grf_stream *s, work *w, uint64_t seed, uint64_t index,
 	double *up = w->ua, *uc = w->ub, *t;
 	int rc;
 
-	if (r && s->m == 1) {
-		memset(w->cl, 0, (size_t)ny * sizeof *w->cl);
-		memset(w->cr, 0, (size_t)ny * sizeof *w->cr);
-		corr_direct(s, s->xdmin, r, w->cl);
-		corr_direct(s, s->xdmax, r, w->cr);
-	}
+	if (r && s->m == 1)
+		corr_prepare(s, w, r);
 	for (ix = 0; ix < s->nx; ix++) {
 		if (r)
 			correction(s, w, ix, r);

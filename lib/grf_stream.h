@@ -46,10 +46,12 @@
  * Cost: _new factors K_DD + nugget I once (O(nd^3), nd^2 doubles); each
  * draw runs the recursion twice over the x-range of the data (once to
  * get f_D, once to stream), solves with the factor (O(nd^2)), and adds
- * the correction slice by slice (O(ny) per datum whose kx is not below
- * GRF_STREAM_NEGLIGIBLE; for ou beyond the data range the correction
- * decays as a^k, O(ny) per slice).  Memory: O(nd^2 + nd ny) for the
- * plan, O(nd + ny) per draw — none of it grows with nx.
+ * the correction slice by slice: for ou exactly by a two-sided
+ * exponential recursion over the data x-steps (O(ny) per slice plus
+ * O(nd ny) per draw); for matern32/52 (1-D) by the sum over the data
+ * within the lag where the kernel falls below GRF_STREAM_NEGLIGIBLE.
+ * Memory: O(nd^2 + nd ny) for the plan, O(nd ny + ny) per draw — none
+ * of it grows with nx.
  * Streaming starts after the data pass, i.e. the first slice comes out
  * after the work of the data x-range.
  * Conditional prefix property: a grid is the first part of a longer one

@@ -386,11 +386,11 @@ static void
 test_stats(void)
 {
 	/* 1-D kernels, 8 slices; 2-D ou 5 x 4 */
-	static const grf_kind kinds[] = { GRF_M32, GRF_M52, GRF_OU };
-	static const int dims[] = { 1, 1, 2 };
+	static const grf_kind kinds[] = { GRF_M12, GRF_M32, GRF_M52, GRF_OU };
+	static const int dims[] = { 1, 1, 1, 2 };
 	int c;
 
-	for (c = 0; c < 3; c++) {
+	for (c = 0; c < 4; c++) {
 		int D = dims[c];
 		long nx = D == 2 ? 5 : 8, ny = D == 2 ? 4 : 1, n = nx * ny, i;
 		double x0 = 0.5, dx = 0.3, y0 = -0.2, dy = 0.25;
@@ -450,6 +450,57 @@ test_stats(void)
 		grf_stream_free(s);
 		(void)mk_;
 		free(mk_);
+		free(pts);
+		free(C);
+		free(mu);
+		free(g.z);
+	}
+}
+
+/* kriging mean on a road much longer than the kernel's reach, data all
+ * along it: the skipped far data (matern) and the two-sided recursion
+ * (ou) must still give the dense predictor */
+static void
+test_mean_long(void)
+{
+	static const grf_kind kinds[] = { GRF_M52, GRF_M32, GRF_OU };
+	static const int dims[] = { 1, 1, 2 };
+	int c;
+
+	for (c = 0; c < 3; c++) {
+		int D = dims[c];
+		long nx = 400, ny = D == 2 ? 3 : 1, n = nx * ny, nd = 40, i;
+		double dx = 0.1, dy = 0.2, worst = 0, scale = 0;
+		grf_kernel k = mk(kinds[c], D, 0.8, 0.2, 0.3);
+		double *pts = malloc(sizeof(double) * 2 * n);
+		double *C = malloc(sizeof(double) * n * n);
+		double *mu = malloc(sizeof(double) * n);
+		double xd[80], zd[40];
+		grab g = { nx, ny, 0, -1, malloc(sizeof(double) * n) };
+		grf_stream *s;
+		rq_err e;
+
+		for (i = 0; i < nd; i++) {
+			xd[D * i] = -1 + 42 * rng_uniform_at(3, 9, 2 * i);
+			if (D == 2)
+				xd[D * i + 1] = -0.1 + 0.6 * rng_uniform_at(3, 9,
+				    2 * i + 1);
+			zd[i] = sin(xd[D * i]);
+		}
+		grid_pts(0, dx, nx, 0, dy, ny, pts);
+		posterior(&k, pts, n, xd, zd, nd, 0.05, mu, C);
+		OK(grf_stream_new(&s, &k, 0, dx, nx, 0, dy, ny, xd, zd, nd, 0.05,
+		    &e) == RQ_OK && grf_stream_mean(s, grab_slice, &g, &e) ==
+		    RQ_OK, "%s %d-D: 40 m road, 40 data: mean streams",
+		    grf_kind_name(kinds[c]), D);
+		for (i = 0; i < n; i++) {
+			worst = fmax(worst, fabs(g.z[i] - mu[i]));
+			scale = fmax(scale, fabs(mu[i]));
+		}
+		NEAR(worst, 0, TOL_MEAN, "%s %d-D: 40 m road, 40 data: kriging "
+		    "mean = dense at all %ld nodes (max diff %.2g, max |mean| "
+		    "%.2g)", grf_kind_name(kinds[c]), D, n, worst, scale);
+		grf_stream_free(s);
 		free(pts);
 		free(C);
 		free(mu);
@@ -665,6 +716,7 @@ main(void)
 	test_ss();
 	test_path();
 	test_stats();
+	test_mean_long();
 	test_datum_variance();
 	test_determinism();
 	test_args();
