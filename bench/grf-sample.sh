@@ -53,7 +53,8 @@ run() { # label N reps args... : wall cpu pts/s(wall) pts/s(cpu) rss
 }
 peer() { # label N command... (prints the peer's seconds for one draw)
 	lab=$1 n=$2; shift 2
-	out=$(timeout "$PEER_TIMEOUT" "$@" 2>/dev/null | tail -n 1) || out="failed: timeout ${PEER_TIMEOUT} s or error"
+	out=$(timeout "$PEER_TIMEOUT" "$@" 2>/dev/null | grep -E '^(seconds|failed)' | tail -n 1) || true
+	[ -n "$out" ] || out="failed: no result within ${PEER_TIMEOUT} s (timeout or crash)"
 	case $out in
 	seconds*) set -- ${out#seconds }
 		awk -v l="$lab" -v n=$n -v w=$1 -v c=$2 'BEGIN { printf "%-26s %9d %8.2f %8.2f %10.3g %10.3g\n", l, n, w, c, n / w, n / (c > 0 ? c : 1e-3) }' ;;
