@@ -436,7 +436,7 @@ main(int argc, char **argv)
 		    mbd_sim_set_tol(sim, o.rtol, o.atol, &e) != RQ_OK)
 			die_err(&e);
 		/* the output grid after the settle, as mbd_sim's own: k dt */
-		row[0] = veh ? (double)nrows * o.dt_out : t;
+		row[0] = veh ? mbd_out_time(nrows, o.dt_out) : t;
 		if (csvio_write_row(out, row, n + 1, &e) != RQ_OK)
 			die_err(&e);
 		if (++nrows % 64 == 0)

@@ -128,6 +128,10 @@ int mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e);
 
 void mbd_sim_stats(const mbd_sim *sim, mbd_stats *st);
 
+/* Time of output row k at step dt from the start: k / (1/dt) when 1/dt
+ * is an integer (so rows read 0.7, not 0.7000000000000001), else k dt. */
+double mbd_out_time(long k, double dt);
+
 /* Changes the tolerances from the next step on (the error weights are
  * computed at every step): a settle phase at loose tolerances, then the
  * run.  RQ_EARG unless both are positive. */

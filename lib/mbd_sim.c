@@ -58,6 +58,18 @@ err_handler(int code, const char *module, const char *function, char *msg,
 	    function, msg);
 }
 
+double
+mbd_out_time(long k, double dt)
+{
+	double r = rint(1.0 / dt);
+
+	/* dt = 1/r: k / r is the correctly rounded k dt (0.7, not
+	 * 0.7000000000000001) */
+	if (r >= 1 && r < 1e9 && fabs(1.0 / r - dt) <= 1e-15 * dt)
+		return (double)k / r;
+	return (double)k * dt;
+}
+
 static int
 res_fn(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data)
 {
@@ -394,7 +406,7 @@ mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e)
 
 	if (sim->k_out > sim->n_out)
 		return 0;
-	tk = sim->t0 + (double)sim->k_out * sim->o.dt_out;
+	tk = sim->t0 + mbd_out_time(sim->k_out, sim->o.dt_out);
 	if (tk > sim->o.t_end)
 		tk = sim->o.t_end;
 	if (sim->k_out == 0) {
