@@ -81,16 +81,11 @@ main(int argc, char **argv)
 				    "index or 'all', not '%s'", optarg);
 			break;
 		case 'R':
-			if (cli_parse_region(optarg, region) != 0)
-				cli_opt_error(&cc, "-R: expected "
-				    "xmin/xmax/ymin/ymax with xmin < xmax and "
-				    "ymin < ymax, not '%s'", optarg);
+			cli_opt_region(&cc, optarg, region);
 			has_region = 1;
 			break;
 		case 'I':
-			if (cli_parse_increment(optarg, &dx, &dy) != 0)
-				cli_opt_error(&cc, "-I: expected dx or dx/dy, "
-				    "positive, not '%s'", optarg);
+			cli_opt_increment(&cc, optarg, &dx, &dy);
 			break;
 		case OPT_KEEP_NAN:
 			so.keep_nan = 1;

@@ -308,6 +308,22 @@ cli_parse_increment(const char *s, double *dx, double *dy)
 	return 0;
 }
 
+void
+cli_opt_region(cli_common *cc, const char *arg, double r[4])
+{
+	if (cli_parse_region(arg, r) != 0)
+		cli_opt_error(cc, "-R: expected xmin/xmax/ymin/ymax with "
+		    "xmin < xmax and ymin < ymax, not '%s'", arg);
+}
+
+void
+cli_opt_increment(cli_common *cc, const char *arg, double *dx, double *dy)
+{
+	if (cli_parse_increment(arg, dx, dy) != 0)
+		cli_opt_error(cc, "-I: expected dx or dx/dy, positive, not "
+		    "'%s'", arg);
+}
+
 FILE *
 cli_out_open(const char *path)
 {

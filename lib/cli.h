@@ -112,6 +112,11 @@ int cli_parse_u64(const char *s, uint64_t *v);
 int cli_parse_region(const char *s, double r[4]);
 /* GMT increment dx or dx/dy, both > 0 (dy = dx when omitted). */
 int cli_parse_increment(const char *s, double *dx, double *dy);
+/* The -R and -I options of every gridding program: parse optarg as
+ * above, or count an option error with the one message for it. */
+void cli_opt_region(cli_common *cc, const char *arg, double r[4]);
+void cli_opt_increment(cli_common *cc, const char *arg, double *dx,
+    double *dy);
 
 /* Opens an output: NULL or "-" is standard output; an existing file that
  * is not a regular file (a device, a FIFO) is opened directly; anything
