@@ -372,21 +372,102 @@ csvio_double(const csvio_reader *r, size_t i, double *v, unsigned flags,
 	return RQ_OK;
 }
 
+/* Writes the P significant digits d[0..P) of a number with decimal
+ * exponent X (d[0] != 0 unless the number is zero) as printf's "%.Pg"
+ * does (C11 7.21.6.1: fixed when P > X >= -4, else exponential; trailing
+ * zeros and a bare point removed).  Returns the length. */
+static int
+fmt_g(char *buf, int neg, const char *d, int P, int X)
+{
+	char *o = buf, *pt;
+	int i, last = P - 1;
+
+	if (neg)
+		*o++ = '-';
+	while (last > 0 && d[last] == '0')
+		last--;
+	if (X < P && X >= -4) {
+		if (X >= 0) {
+			for (i = 0; i <= X; i++)
+				*o++ = d[i];
+			pt = o;
+			*o++ = '.';
+			for (; i <= last; i++)
+				*o++ = d[i];
+		} else {
+			*o++ = '0';
+			pt = o;
+			*o++ = '.';
+			for (i = 0; i < -X - 1; i++)
+				*o++ = '0';
+			for (i = 0; i <= last; i++)
+				*o++ = d[i];
+		}
+		if (o == pt + 1)
+			o = pt;
+	} else {
+		*o++ = d[0];
+		if (last > 0) {
+			*o++ = '.';
+			for (i = 1; i <= last; i++)
+				*o++ = d[i];
+		}
+		o += sprintf(o, "e%c%02d", X < 0 ? '-' : '+', X < 0 ? -X : X);
+	}
+	*o = '\0';
+	return (int)(o - buf);
+}
+
+/* The shortest of %.15g, %.16g, %.17g that reads back as v, with one
+ * binary-to-decimal conversion instead of one per precision: "%.16e"
+ * gives D, the 17 significant digits of v correctly rounded, and D
+ * rounded to P < 17 digits is v correctly rounded to P digits unless D
+ * itself is a P-digit rounding midpoint (digits P.. of D are 5 then
+ * zeros) -- every other midpoint M would lie strictly between v and D,
+ * closer to v than D is, which no 17-digit number can be.  That case
+ * takes printf's own %.Pg.  Each candidate is checked by strtod. */
 int
 csvio_fmt_double(char *buf, double v)
 {
-	int p;
+	char e[32], d[17], r[17];
+	int i, P, X, neg, n;
 
 	if (isnan(v))
 		return sprintf(buf, "nan");
 	if (isinf(v))
 		return sprintf(buf, v > 0 ? "inf" : "-inf");
-	for (p = 15; p < 17; p++) {
-		int n = snprintf(buf, 32, "%.*g", p, v);
+	snprintf(e, sizeof e, "%.16e", v);
+	neg = e[0] == '-';
+	d[0] = e[neg];
+	memcpy(d + 1, e + neg + 2, 16);
+	X = atoi(e + neg + 19);
+	for (P = 15; P < 17; P++) {
+		int mid = d[P] == '5', carry, Xr = X;
+		for (i = P + 1; mid && i < 17; i++)
+			mid = d[i] == '0';
+		if (mid) {
+			n = snprintf(buf, 32, "%.*g", P, v);
+		} else {
+			memcpy(r, d, (size_t)P);
+			carry = d[P] >= '5';
+			for (i = P - 1; carry && i >= 0; i--) {
+				if (r[i] == '9') {
+					r[i] = '0';
+				} else {
+					r[i]++;
+					carry = 0;
+				}
+			}
+			if (carry) {    /* 99..9 rounded up: 10..0 */
+				r[0] = '1';
+				Xr++;
+			}
+			n = fmt_g(buf, neg, r, P, Xr);
+		}
 		if (strtod(buf, NULL) == v)
 			return n;
 	}
-	return snprintf(buf, 32, "%.17g", v);
+	return fmt_g(buf, neg, d, 17, X);
 }
 
 int

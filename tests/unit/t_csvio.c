@@ -54,6 +54,19 @@ out:
 	return rc;
 }
 
+/* csvio_fmt_double's definition, printf at each precision */
+static void
+ref_fmt(char *buf, double v)
+{
+	int p;
+	for (p = 15; p < 17; p++) {
+		snprintf(buf, 32, "%.*g", p, v);
+		if (strtod(buf, NULL) == v)
+			return;
+	}
+	snprintf(buf, 32, "%.17g", v);
+}
+
 static void
 test_reading(void)
 {
@@ -177,7 +190,7 @@ test_writer(void)
 	double v[6] = { 0.1, 1.0 / 3.0, -2.0354859828948975e-300, 730.0, -0.0,
 		DBL_MAX };
 	const char *names[3] = { "x", "a,b", "z" };
-	char buf[64];
+	char buf[64], ref[64];
 	FILE *fp = tmpfile();
 	csvio_reader *r;
 	kv_list meta = { 0 };
@@ -229,6 +242,48 @@ test_writer(void)
 		okf &= strtof(buf, NULL) == f;
 	}
 	OK(ok, "csvio_fmt_double exact on 1e5 random doubles");
+	/* the same bytes as the plain definition (the shortest of printf's
+	 * %.15g, %.16g, %.17g that reads back) on random bit patterns, short
+	 * decimals, integers near 1e15..1e17, numbers near 1e-4..1e-5,
+	 * subnormals, signed zeros, and carries (9.99..) */
+	{
+		long nsame = 0, ntry = 0;
+		int same = 1;
+		for (i = 0; i < 400000; i++) {
+			double d;
+			uint64_t bits;
+			s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+			bits = s;
+			switch (i % 8) {
+			case 0: memcpy(&d, &bits, 8); break;
+			case 1: d = (double)(int64_t)(bits % 2000001) / 1000 - 1000; break;
+			case 2: d = (double)(bits % 1000000000000000000ULL); break;
+			case 3: d = ldexp((double)(bits >> 11), -53) * 1e-4; break;
+			case 4: d = ldexp((double)(bits >> 11), (int)(bits % 64) - 1100); break;
+			case 5: d = 9.999999999999999 * pow(10, (double)(int)(bits % 40) - 20); break;
+			case 6: d = (double)(bits % 100000) / 1e5 * pow(10, (double)(int)(bits % 30) - 10); break;
+			default: memcpy(&d, &bits, 8); d = nextafter(round(d), d); break;
+			}
+			if (!isfinite(d))
+				continue;
+			if (bits & 1)
+				d = -d;
+			csvio_fmt_double(buf, d);
+			ref_fmt(ref, d);
+			ntry++;
+			if (strcmp(buf, ref) == 0)
+				nsame++;
+			else if (same) {
+				same = 0;
+				printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf, ref);
+			}
+		}
+		csvio_fmt_double(buf, -0.0);
+		ref_fmt(ref, -0.0);
+		OK(same && strcmp(buf, ref) == 0, "csvio_fmt_double gives the "
+		    "bytes of the shortest round-tripping %%.Pg on %ld of %ld "
+		    "numbers, and on -0", nsame, ntry);
+	}
 	OK(okf, "csvio_fmt_float exact on random floats");
 	csvio_fmt_double(buf, 0.1);
 	OK(strcmp(buf, "0.1") == 0, "0.1 written as \"%s\"", buf);
