@@ -334,6 +334,11 @@ mbd_channels_eval(const mbd_system *s, mbd_dae *d, double t, const double *y,
     double *out)
 {
 	size_t i;
+	/* the last force element evaluated, for its other components (a
+	 * bushing's six channels come together) */
+	int last_f = -1, last_ok = 0;
+	mbd_force_out o;
+	double AR[9];
 
 	mbd_dae_states(d, y, yp);
 	for (i = 0; i < n; i++) {
@@ -384,17 +389,20 @@ mbd_channels_eval(const mbd_system *s, mbd_dae *d, double t, const double *y,
 			break;
 		case CH_FORCE: {
 			const mbd_force *f = &s->fe[c->index];
-			mbd_force_out o;
 			int bj = f->mj >= 0 ? s->mk[f->mj].body : MBD_GROUND;
-			if (mbd_force_eval(s, f, mbd_dae_bstate(d,
-			    s->mk[f->mi].body), mbd_dae_bstate(d, bj), t, 0,
-			    &o) != 0)
+			if (c->index != last_f) {
+				last_f = c->index;
+				last_ok = mbd_force_eval(s, f, mbd_dae_bstate(d,
+				    s->mk[f->mi].body), mbd_dae_bstate(d, bj), t, 0,
+				    &o) == 0;
+				if (last_ok && f->type == FT_BUSHING)
+					marker_frame(s, d, f->report, P, AR);
+			}
+			if (!last_ok)
 				break;
 			if (f->type == FT_BUSHING && c->comp < 6) {
-				double AR[9];
 				const double *vec = o.val + (c->comp < 3 ? 0 : 3);
 				int a = c->comp % 3;
-				marker_frame(s, d, f->report, P, AR);
 				v = AR[a] * vec[0] + AR[3 + a] * vec[1] +
 				    AR[6 + a] * vec[2];
 			} else {
