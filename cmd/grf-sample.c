@@ -6,7 +6,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -114,15 +113,6 @@ put_slice(void *arg, size_t k, size_t ix, const float *slice, rq_err *e)
 		cli_check_write(c->fp, c->name);
 	}
 	return RQ_OK;
-}
-
-static double
-now(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 int
@@ -260,10 +250,10 @@ main(int argc, char **argv)
 	if (in != stdin)
 		fclose(in);
 
-	t0 = now();
+	t0 = cli_now();
 	if (grf_sampler_new(&s, &m, &g, &so, &e) != RQ_OK)
 		die_err(&e);   /* a method that does not apply: exit 2 */
-	t1 = now();
+	t1 = cli_now();
 	cli_progress(&cc, "%s: %zu x %zu nodes, %s kernel, %zu data%s; "
 	    "method %s (%s); set-up %.3f s, about %.0f MiB",
 	    cli_in_name(model_path), g.nx, g.ny, grf_kind_name(m.kind),
@@ -336,9 +326,9 @@ main(int argc, char **argv)
 	}
 	cli_progress(&cc, "%llu frame(s) of %zu x %zu nodes in %.3f s "
 	    "(%.3g nodes/s after set-up) -> %s", want_mean || want_std ? 1ULL :
-	    (unsigned long long)count, g.nx, g.ny, now() - t0,
+	    (unsigned long long)count, g.nx, g.ny, cli_now() - t0,
 	    (double)(want_mean || want_std ? 1 : count) * (double)g.nx *
-	    (double)g.ny / (now() - t1), oname);
+	    (double)g.ny / (cli_now() - t1), oname);
 	rgrd_writer_free(w);
 	cli_out_close(out);
 	grf_sampler_free(s);

@@ -12,7 +12,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <zlib.h>
 
 #include "cli.h"
@@ -76,15 +75,6 @@ usage(FILE *fp)
 	    "  -v               report the model and the progress on standard "
 	    "error\n"
 	    "  -h, --help       this text;  --version  the version\n", fp);
-}
-
-static double
-now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* CRC-32 of the model file, for the provenance metadata. */
@@ -355,7 +345,7 @@ main(int argc, char **argv)
 	for (k = 0; k < n; k++)
 		names[k + 1] = mbd_channel_name(s, idx[k]);
 
-	t0 = now();
+	t0 = cli_now();
 	if (veh && settle > 0) {
 		/* the settle at its own (loose) tolerances */
 		mbd_opts os = o;
@@ -462,7 +452,7 @@ main(int argc, char **argv)
 	setd(&meta, "last_step", st.last_step);
 	setd(&meta, "max_constraint_violation", st.max_phi);
 	setd(&meta, "max_velocity_violation", st.max_phiv);
-	kv_setf(&meta, NULL, "wall_time_s", "%.6f", now() - t0);
+	kv_setf(&meta, NULL, "wall_time_s", "%.6f", cli_now() - t0);
 	if (csvio_write_meta(out, &meta, &e) != RQ_OK)
 		die_err(&e);
 	cli_progress(&cc, "done: t = %g s, %ld steps, %ld residual and %ld "

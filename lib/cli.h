@@ -100,6 +100,10 @@ void cli_opt_error(cli_common *cc, const char *fmt, ...)
 /* Exits 2 with a --help hint if any option error was counted. */
 void cli_check_usage(const cli_common *cc);
 
+/* Seconds on the monotonic clock, for the timings -v and the metadata
+ * report. */
+double cli_now(void);
+
 /* Progress message on stderr when cc->verbose is set. */
 void cli_progress(const cli_common *cc, const char *fmt, ...)
 	__attribute__((format(printf, 2, 3)));
