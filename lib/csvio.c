@@ -12,6 +12,7 @@
 #include <csv.h>
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -418,6 +419,105 @@ fmt_g(char *buf, int neg, const char *d, int P, int X)
 	return (int)(o - buf);
 }
 
+/* ---- exact binary-to-decimal for the common range ----
+ *
+ * v = M 2^E (M < 2^53) correctly rounded to P significant digits and
+ * checked for reading back as v, in exact 128-bit integer arithmetic:
+ * with s = P - 1 - X (X = floor(log10 |v|)), v 10^s = A / B where
+ * A = M 2^max(E,0) 10^max(s,0) and B = 2^max(-E,0) 10^max(-s,0); the
+ * P-digit integer D is A / B rounded half to even, and D 10^-s reads
+ * back as v iff it lies within v's rounding interval: |D B - A| < C / 2
+ * with C = A / M (one ulp in units of 1/B), <= when M is even (strtod
+ * rounds ties to even), and C / 4 below v when M = 2^52 (the gap below
+ * a power of two is half).  Numbers whose A or B would not fit (|v|
+ * below about 1e-6 or above about 1e38, subnormals) take printf. */
+__extension__ typedef unsigned __int128 u128;
+
+static const u128 p10[23] = {
+	1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000,
+	1000000000, 10000000000ULL, 100000000000ULL, 1000000000000ULL,
+	10000000000000ULL, 100000000000000ULL, 1000000000000000ULL,
+	10000000000000000ULL, 100000000000000000ULL, 1000000000000000000ULL,
+	10000000000000000000ULL, (u128)10000000000000000000ULL * 10,
+	(u128)10000000000000000000ULL * 100,
+	(u128)10000000000000000000ULL * 1000
+};
+/* bits of 10^k */
+static const unsigned char p10_bits[23] = {
+	1, 4, 7, 10, 14, 17, 20, 24, 27, 30, 34, 37, 40, 44, 47, 50, 54, 57,
+	60, 64, 67, 70, 74
+};
+
+/* about floor(k log10 2), within one or two, for |k| < 1700 */
+static int
+floor_log10_pow2(int k)
+{
+	long t = (long)k * 78913;
+
+	return (int)(t >= 0 ? t >> 18 : -((-t + (1L << 18) - 1) >> 18));
+}
+
+/* v = M 2^E (normal: 2^52 <= M < 2^53) to P <= 17 digits: d[0..P-1] and
+ * the decimal exponent *X; 1 if it reads back as v, 0 if not, -1 if out
+ * of the exact range. */
+static int
+exact_digits(uint64_t M, int E, int P, char *d, int *X)
+{
+	int X10 = floor_log10_pow2(E + 52), s, ep, en, sp, sn, i, up, ok;
+	u128 A, B, C, q, r, dist, D;
+
+	for (;;) {
+		s = P - 1 - X10;
+		ep = E > 0 ? E : 0;
+		en = E < 0 ? -E : 0;
+		sp = s > 0 ? s : 0;
+		sn = s < 0 ? -s : 0;
+		if (sp > 22 || sn > 22 || 53 + ep + p10_bits[sp] > 128 ||
+		    en + p10_bits[sn] > 124)
+			return -1;
+		C = p10[sp] << ep;
+		A = (u128)M * C;
+		if (sn == 0) {
+			q = A >> en;
+			r = A - (q << en);
+			B = (u128)1 << en;
+		} else {
+			B = p10[sn] << en;
+			q = A / B;
+			r = A - q * B;
+		}
+		if (q >= p10[P])
+			X10++;  /* the estimate is off by at most one or two */
+		else if (q < p10[P - 1])
+			X10--;
+		else
+			break;
+	}
+	up = 2 * r > B || (2 * r == B && (q & 1));
+	D = q + (u128)up;
+	dist = up ? B - r : r;
+	if (dist == 0)
+		ok = 1;
+	else if (!up && M == (uint64_t)1 << 52)
+		ok = 4 * dist <= C;     /* M even: ties read back */
+	else
+		ok = (M & 1) ? 2 * dist < C : 2 * dist <= C;
+	if (D == p10[P]) {      /* 99..9 rounded up: 10..0 */
+		D = p10[P - 1];
+		X10++;
+	}
+	{
+		uint64_t d64 = (uint64_t)D;    /* < 10^17 */
+
+		for (i = P - 1; i >= 0; i--) {
+			d[i] = (char)('0' + (int)(d64 % 10));
+			d64 /= 10;
+		}
+	}
+	*X = X10;
+	return ok;
+}
+
 /* The shortest of %.15g, %.16g, %.17g that reads back as v, with one
  * binary-to-decimal conversion instead of one per precision: "%.16e"
  * gives D, the 17 significant digits of v correctly rounded, and D
@@ -436,6 +536,23 @@ csvio_fmt_double(char *buf, double v)
 		return sprintf(buf, "nan");
 	if (isinf(v))
 		return sprintf(buf, v > 0 ? "inf" : "-inf");
+	{
+		uint64_t bits, M;
+		int E, ok = -1;
+
+		memcpy(&bits, &v, sizeof bits);
+		neg = (int)(bits >> 63);
+		E = (int)((bits >> 52) & 0x7ff);
+		M = (bits & (((uint64_t)1 << 52) - 1)) | ((uint64_t)1 << 52);
+		if (E > 0) {    /* normal (not zero, not subnormal) */
+			E -= 1075;
+			for (P = 15; P <= 17; P++)
+				if ((ok = exact_digits(M, E, P, r, &X)) != 0)
+					break;
+		}
+		if (ok == 1)
+			return fmt_g(buf, neg, r, P, X);
+	}
 	snprintf(e, sizeof e, "%.16e", v);
 	neg = e[0] == '-';
 	d[0] = e[neg];

@@ -356,13 +356,57 @@ road_eval_interior(const road *r, double x, double y, double *z,
 			sm += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
 			    row[2] * wy[2] + row[3] * wy[3]);
 	}
-	*z = sz;
+	if (z)
+		*z = sz;
 	if (dzdx)
 		*dzdx = sx / r->dx;
 	if (dzdy)
 		*dzdy = sy / r->dy;
 	if (mu)
 		*mu = r->mu ? (sm > 0 ? sm : 0) : ROAD_MU_DEFAULT;
+	return 1;
+}
+
+/* Bicubic beyond the first or last row with y away from the side
+ * borders (the settle's approach to the grid): the clamped evaluation is
+ * the edge row's 1-D cubic in y, zero slope in x.  Returns 0 (nothing
+ * written) otherwise. */
+static int
+road_eval_edge(const road *r, double x, double y, double *z, double *dzdx,
+    double *dzdy, double *mu)
+{
+	double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+	double wy[4], dwy[4];
+	const double *row;
+	size_t j, off;
+
+	if (!((u < 0 || u > (double)(r->nx - 1)) && v >= 1 &&
+	    v < (double)(r->ny - 2)))
+		return 0;
+	j = (size_t)v;
+	keys_weights(v - (double)j, wy, dwy);
+	off = (u < 0 ? 0 : (r->nx - 1) * r->ny) + j - 1;
+	row = r->z + off;
+	if (z)
+		*z = row[0] * wy[0] + row[1] * wy[1] + row[2] * wy[2] +
+		    row[3] * wy[3];
+	if (dzdx)
+		*dzdx = 0;
+	if (dzdy)
+		*dzdy = (row[0] * dwy[0] + row[1] * dwy[1] + row[2] * dwy[2] +
+		    row[3] * dwy[3]) / r->dy;
+	if (mu) {
+		if (r->mu) {
+			double sm;
+
+			row = r->mu + off;
+			sm = row[0] * wy[0] + row[1] * wy[1] + row[2] * wy[2] +
+			    row[3] * wy[3];
+			*mu = sm > 0 ? sm : 0;
+		} else {
+			*mu = ROAD_MU_DEFAULT;
+		}
+	}
 	return 1;
 }
 
@@ -390,8 +434,10 @@ road_eval(const road *r, double x, double y, double *z, double *dzdx,
 	if (!isfinite(y))
 		y = y > 0 ? HUGE_VAL : -HUGE_VAL;
 	cubic = r->interp == ROAD_BICUBIC;
-	if (cubic && z && road_eval_interior(r, x, y, z, dzdx, dzdy, mu))
+	if (cubic && road_eval_interior(r, x, y, z, dzdx, dzdy, mu))
 		return 0;
+	if (cubic && road_eval_edge(r, x, y, z, dzdx, dzdy, mu))
+		return 1;
 	outside = axis_setup(&ax, (x - r->x0) / r->dx, r->nx, cubic);
 	outside |= axis_setup(&ay, (y - r->y0) / r->dy, r->ny, cubic);
 	for (a = 0; a < ax.n; a++) {
@@ -476,6 +522,9 @@ road_height(const road *r, double x, double y, double *mu)
 			return z;
 		}
 	}
+	if (r->interp == ROAD_BICUBIC &&
+	    road_eval_edge(r, x, y, &z, NULL, NULL, mu))
+		return z;
 	if (r->interp == ROAD_BILINEAR) {
 		double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
 

@@ -245,16 +245,18 @@ test_writer(void)
 	/* the same bytes as the plain definition (the shortest of printf's
 	 * %.15g, %.16g, %.17g that reads back) on random bit patterns, short
 	 * decimals, integers near 1e15..1e17, numbers near 1e-4..1e-5,
-	 * subnormals, signed zeros, and carries (9.99..) */
+	 * subnormals, signed zeros, carries (9.99..), powers of two and
+	 * their neighbours, exact 15- and 16-digit ties, the edges of the
+	 * exact integer path (1e-8..1e-3, 1e35..1e40) */
 	{
 		long nsame = 0, ntry = 0;
 		int same = 1;
-		for (i = 0; i < 400000; i++) {
+		for (i = 0; i < 600000; i++) {
 			double d;
 			uint64_t bits;
 			s ^= s << 13; s ^= s >> 7; s ^= s << 17;
 			bits = s;
-			switch (i % 8) {
+			switch (i % 12) {
 			case 0: memcpy(&d, &bits, 8); break;
 			case 1: d = (double)(int64_t)(bits % 2000001) / 1000 - 1000; break;
 			case 2: d = (double)(bits % 1000000000000000000ULL); break;
@@ -262,6 +264,31 @@ test_writer(void)
 			case 4: d = ldexp((double)(bits >> 11), (int)(bits % 64) - 1100); break;
 			case 5: d = 9.999999999999999 * pow(10, (double)(int)(bits % 40) - 20); break;
 			case 6: d = (double)(bits % 100000) / 1e5 * pow(10, (double)(int)(bits % 30) - 10); break;
+			case 8: /* powers of two and their neighbours (the gap
+				 * below 2^k is half the gap above) */
+				d = ldexp(1, (int)(bits % 160) - 30);
+				d = bits & 2 ? nextafter(d, 0) : bits & 4 ?
+				    nextafter(d, 1e300) : d;
+				break;
+			case 9: /* exact P-digit ties: 16- and 17-digit integers
+				 * ending in 5 (15- / 16-digit midpoints) */
+				d = (double)((bits % 900000000000000ULL +
+				    100000000000000ULL) * 10 + 5);
+				if (bits & 2)
+					d = (double)((bits % 900000000000000ULL +
+					    100000000000000ULL) * 50 + 25);
+				break;
+			case 10: /* the edges of the exact 128-bit range */
+				d = ldexp((double)(bits >> 11), -53) *
+				    pow(10, (double)(int)(bits % 6) - 8);
+				if (bits & 2)
+					d = ldexp((double)(bits >> 11), -53) *
+					    pow(10, (double)(int)(bits % 6) + 35);
+				break;
+			case 11: /* short decimals at every scale */
+				d = (double)(bits % 1000) * pow(10,
+				    (double)(int)(bits % 60) - 30);
+				break;
 			default: memcpy(&d, &bits, 8); d = nextafter(round(d), d); break;
 			}
 			if (!isfinite(d))
