@@ -138,7 +138,7 @@ main(int argc, char **argv)
 	rgrd_info rinfo;
 	int have_rinfo = 0;
 	size_t *idx, n, k;
-	long nsel, nrows = 0;
+	long nsel, nrows = 0, kr, nskip;
 	const char **names;
 	mbd_system *s;
 	mbd_sim *sim;
@@ -419,9 +419,14 @@ main(int argc, char **argv)
 	    csvio_write_header(out, names, n + 1, &e) != RQ_OK)
 		die_err(&e);
 	kv_free(&meta);
-	while ((rc = mbd_sim_next(sim, &t, row + 1, &e)) == 1) {
+	/* the settle's rows (k dt < settle = m dt) are not evaluated */
+	nskip = veh ? (long)llround(settle / o.dt_out) : 0;
+	for (kr = 0; (rc = mbd_sim_next(sim, &t, kr < nskip ? NULL : row + 1,
+	    &e)) == 1; kr++) {
 		if (t < settle - RUN_T_SLACK * o.dt_out)
 			continue;
+		if (kr < nskip)
+			die("internal error: settle row %ld at t = %.17g", kr, t);
 		if (veh && nrows == 0 &&
 		    mbd_sim_set_tol(sim, o.rtol, o.atol, &e) != RQ_OK)
 			die_err(&e);

@@ -122,8 +122,11 @@ int mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 void mbd_sim_free(mbd_sim *sim);
 
 /* The next output row: *t and values[0..n) of the selected channels.
- * Returns 1 (a row), 0 (past t_end, nothing written) or RQ_ECOMPUTE when
- * IDA fails (the message names the time and IDA's reason). */
+ * values NULL: the integration advances past the row's time but the row
+ * is not evaluated (rows nobody writes, as a settle's; the steps are the
+ * same either way).  Returns 1 (a row), 0 (past t_end, nothing written)
+ * or RQ_ECOMPUTE when IDA fails (the message names the time and IDA's
+ * reason). */
 int mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e);
 
 void mbd_sim_stats(const mbd_sim *sim, mbd_stats *st);

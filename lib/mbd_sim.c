@@ -434,6 +434,8 @@ mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e)
 			if (flag == IDA_TSTOP_RETURN && sim->tret < tk)
 				tk = sim->tret;
 		}
+		if (!values)
+			goto skip;
 		if ((flag = IDAGetDky(sim->ida, tk, 0, sim->wy)) < 0 ||
 		    (flag = IDAGetDky(sim->ida, tk, 1, sim->wyp)) < 0) {
 			char *name = IDAGetReturnFlagName(flag);
@@ -446,8 +448,10 @@ mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e)
 		yp = N_VGetArrayPointer(sim->wyp);
 		track_violation(sim, tk, y);
 	}
-	mbd_channels_eval(sim->s, sim->d, tk, y, yp, sim->unwrap, sim->idx,
-	    sim->nch, values);
+	if (values)
+		mbd_channels_eval(sim->s, sim->d, tk, y, yp, sim->unwrap,
+		    sim->idx, sim->nch, values);
+skip:
 	*t = tk;
 	sim->st.t = tk;
 	sim->k_out++;

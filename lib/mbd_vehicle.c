@@ -797,7 +797,10 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	const vh_axle *a = &v->ax[c / 2];
 	int side = (c % 2) ? -1 : 1;
 	const char *n = cname[c], *an = c < 2 ? "front" : "rear";
-	double P[3], ucm[3], lcm[3], upc[3], wc[3], Jw[3], r0 = a->tire.r0;
+	double P[3], ucm[3], lcm[3], upc[3], wc[3], Jw[3];
+	/* the wheels start spinning at V over TMeasy's dynamic rolling
+	 * radius under the static load estimate (rolling without slip) */
+	double rd = a->tire.r0 - mbd_vehicle_mass(v) * VH_G / 4 / a->tire.cz / 3;
 	char bn[64], o1[256], tmp[64];
 	int k;
 	static const char *const arm[2] = { "uca", "lca" };
@@ -849,12 +852,12 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	snprintf(bn, sizeof bn, "%s_wheel", n);
 	for (k = 0; k < 3; k++)
 		Jw[k] = a->J_spindle[k] + a->J_wheel[k];
-	w_body(w, bn, a->m_spindle + a->m_wheel, Jw, 3, wc, w->V / r0);
+	w_body(w, bn, a->m_spindle + a->m_wheel, Jw, 3, wc, w->V / rd);
 	w_marker(w, "spindle", wc, wc, "xdeg -90");
 	w_marker(w, "centre", wc, wc, NULL);
 	/* belt ring */
 	snprintf(bn, sizeof bn, "%s_belt", n);
-	w_body(w, bn, a->m_belt, a->J_belt, 3, wc, w->V / r0);
+	w_body(w, bn, a->m_belt, a->J_belt, 3, wc, w->V / rd);
 	w_marker(w, "centre", wc, wc, NULL);
 	/* joints */
 	fprintf(w->fp, "[joint %s_uca_ball]\ntype = spherical\ni = %s_upright.uca\n"
@@ -1068,7 +1071,12 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		const char *dout[2] = { "torque", "speed_error" };
 		const char *sb[2] = { "chassis", "rack" };
 		const char *sout[3] = { "force", "travel", "command" };
-		double z0 = 0;
+		/* the speed integral starts at the steady torque estimate, the
+		 * rolling resistance rr W r_d of the four tires */
+		const tire_params *tp = &v->ax[0].tire;
+		double W = mbd_vehicle_mass(v) * VH_G;
+		double z0 = v->drv.ki > 0 ? tp->rr * W * (tp->r0 - W / 4 / tp->cz /
+		    3) / v->drv.ki : 0;
 		if ((rc = mbd_system_add_user(s, "driver", db, 9, 1, &z0, 2, dout,
 		    drive_fn, &v->drv, e)) != RQ_OK)
 			goto fail;
