@@ -699,9 +699,12 @@ apt(const vh_axle *a, const double *p, int side, double *o)
 	o[2] = a->loc[2] + p[2];
 }
 
+/* A body with its CoM at chassis-frame point cm, its axes turned by R
+ * from the chassis axes (NULL: not turned), spinning at wy about its own
+ * y axis. */
 static void
 w_body(vh_w *w, const char *name, double m, const double *J, int nJ,
-    const double *cm, double wy)
+    const double *cm, const double *R, double wy)
 {
 	fprintf(w->fp, "[body %s]\nmass = %.17g\ninertia = %.17g %.17g %.17g",
 	    name, m, J[0], J[1], J[2]);
@@ -709,8 +712,15 @@ w_body(vh_w *w, const char *name, double m, const double *J, int nJ,
 		fprintf(w->fp, " %.17g %.17g %.17g", J[3], J[4], J[5]);
 	fprintf(w->fp, "\nposition = %.17g %.17g %.17g\nvelocity = %.17g 0 0\n",
 	    w->C[0] + cm[0], w->C[1] + cm[1], w->C[2] + cm[2], w->V);
+	if (R) {
+		double q[4];
+		mbd_A_to_quat(q, R);
+		fprintf(w->fp, "orientation = quat %.17g %.17g %.17g %.17g\n", q[0],
+		    q[1], q[2], q[3]);
+	}
 	if (wy != 0)
-		fprintf(w->fp, "angular_velocity = 0 %.17g 0\n", wy);
+		fprintf(w->fp, "angular_velocity = %.17g %.17g %.17g\n",
+		    R ? wy * R[1] : 0, R ? wy * R[4] : wy, R ? wy * R[7] : 0);
 }
 
 /* marker at chassis-frame point P on a body whose CoM is at cm */
@@ -738,8 +748,36 @@ pivot_orient(char *buf, size_t n, const double *f, const double *b)
 	    z[2], a[0], a[1], a[2]);
 }
 
-/* The spring's force-deflection curve (tension against l - l0): the
- * table times the scale plus linear stops beyond min/max length. */
+/* The spring's tension at deflection x = l - l0: the table (linear
+ * inside, its end slopes outside) times the scale, plus the linear stops
+ * beyond the min/max length. */
+static double
+spring_tension(const vh_axle *a, double x)
+{
+	double f, lo = a->spring_min - a->spring_l0,
+	    hi = a->spring_max - a->spring_l0;
+	int m = a->spring_n, k;
+
+	if (x <= a->spring_x[0])
+		k = 0;
+	else if (x >= a->spring_x[m - 1])
+		k = m - 2;
+	else
+		for (k = 0; k < m - 2 && x > a->spring_x[k + 1]; k++)
+			;
+	f = a->spring_f[k] + (a->spring_f[k + 1] - a->spring_f[k]) *
+	    (x - a->spring_x[k]) / (a->spring_x[k + 1] - a->spring_x[k]);
+	f *= a->spring_scale;
+	if (x < lo)
+		f -= a->stop_k * (lo - x);
+	if (x > hi)
+		f += a->stop_k * (x - hi);
+	return f;
+}
+
+/* The spring's force-deflection curve (tension against l - l0) at the
+ * table's points and the stops' corners: spring_tension exactly, as the
+ * curve is linear between them. */
 static void
 w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 {
@@ -768,31 +806,265 @@ w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 	for (i = 0; i < n; i++)
 		fprintf(w->fp, " %.17g", x[i]);
 	fprintf(w->fp, "\ny =");
-	for (i = 0; i < n; i++) {
-		double f, xi = x[i];
-		int m = a->spring_n, k;
-		/* the table, linear inside, end slopes outside */
-		if (xi <= a->spring_x[0])
-			k = 0;
-		else if (xi >= a->spring_x[m - 1])
-			k = m - 2;
-		else
-			for (k = 0; k < m - 2 && xi > a->spring_x[k + 1]; k++)
-				;
-		f = a->spring_f[k] + (a->spring_f[k + 1] - a->spring_f[k]) *
-		    (xi - a->spring_x[k]) / (a->spring_x[k + 1] - a->spring_x[k]);
-		f *= a->spring_scale;
-		if (xi < lo)
-			f -= a->stop_k * (lo - xi);
-		if (xi > hi)
-			f += a->stop_k * (xi - hi);
-		fprintf(w->fp, " %.17g", f);
-	}
+	for (i = 0; i < n; i++)
+		fprintf(w->fp, " %.17g", spring_tension(a, x[i]));
 	fprintf(w->fp, "\n");
 }
 
+/* ---- the static pose estimate ---------------------------------------------
+ *
+ * The design pose (the hardpoints) is far from the static pose (for the
+ * HMMWV the wheels hang 0.10 m lower at rest), and a settle from it is a
+ * drop test that lifts wheels off the ground.  So each corner starts
+ * turned into an estimate of its static pose: the lower arm about its
+ * pivot axis by the angle theta at which the spring balances the corner's
+ * load by virtual work with the chassis held,
+ *     T(l) dl/dtheta = (F_n - m_us g) dz_w/dtheta,
+ * T the spring tension (its curve with the stops), l its length, z_w the
+ * wheel centre's height, F_n the corner's share of the weight (by the
+ * CoM's x between the axles), m_us the unsprung mass (upright, spindle,
+ * wheel, belt and half the arms); the shocks carry nothing at rest and the
+ * bushings are free about the pivots.  The linkage closes exactly: the
+ * upper arm turns about its pivot axis to keep the ball joints' distance,
+ * the upright follows the ball joints and turns about their line to keep
+ * the tie rod's length (Newton in one angle each); wheel and belt move
+ * with the upright.  The settle then finds the exact equilibrium from
+ * close by. */
+
+typedef struct vh_pose {
+	double Rl[9], Ru[9], Rp[9];   /* LCA, UCA, upright (wheel, belt) */
+	double bl[3], bu[3];          /* the arms' rear pivots (fixed) */
+	double L0[3], L1[3];          /* upright: X -> L1 + Rp (X - L0) */
+	double zw;                    /* the wheel centre's height (chassis) */
+	double len;                   /* the spring's length */
+} vh_pose;
+
+#define VH_POSE_ITER 60
+#define VH_POSE_TOL 1e-13       /* closure residual, m^2 */
+#define VH_POSE_MAXTH 0.6       /* lower-arm angle searched, rad */
+#define VH_POSE_DTH 0.005       /* its scan step, rad */
+
+/* R = rotation by th about the unit axis u (Rodrigues) */
 static void
-w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
+rot_axis(double *R, const double *u, double th)
+{
+	double c = cos(th), sn = sin(th), t = 1 - c;
+
+	R[0] = c + t * u[0] * u[0];
+	R[1] = t * u[0] * u[1] - sn * u[2];
+	R[2] = t * u[0] * u[2] + sn * u[1];
+	R[3] = t * u[1] * u[0] + sn * u[2];
+	R[4] = c + t * u[1] * u[1];
+	R[5] = t * u[1] * u[2] - sn * u[0];
+	R[6] = t * u[2] * u[0] - sn * u[1];
+	R[7] = t * u[2] * u[1] + sn * u[0];
+	R[8] = c + t * u[2] * u[2];
+}
+
+/* o = c + R (X - c) */
+static void
+xf_about(double *o, const double *R, const double *c, const double *X)
+{
+	double d[3];
+
+	v3_sub(d, X, c);
+	m3_mul_v(o, R, d);
+	v3_add(o, o, c);
+}
+
+static void
+unit_from(double *u, const double *a, const double *b)
+{
+	v3_sub(u, a, b);
+	v3_scale(u, 1 / v3_norm(u), u);
+}
+
+/* The corner's pose with the lower arm turned by th.  0, or -1 when the
+ * linkage does not close. */
+static int
+corner_pose(const vh_axle *a, int side, double th, vh_pose *p)
+{
+	double lf[3], lb[3], uf[3], ub[3], L[3], U[3], T[3], Tc[3], W[3];
+	double Sa[3], Sc[3], al[3], au[3], L1[3], U1[3], d0[3], d1[3], ax[3];
+	double R1[9], R2[9], g, dg, phi = th, psi = 0, ulen2, tlen2, sn, cs;
+	int it;
+
+	apt(a, a->lca_f, side, lf);
+	apt(a, a->lca_b, side, lb);
+	apt(a, a->uca_f, side, uf);
+	apt(a, a->uca_b, side, ub);
+	apt(a, a->lca_u, side, L);
+	apt(a, a->uca_u, side, U);
+	apt(a, a->tierod_u, side, T);
+	apt(a, a->tierod_c, side, Tc);
+	apt(a, a->spindle, side, W);
+	apt(a, a->spring_a, side, Sa);
+	apt(a, a->spring_c, side, Sc);
+	unit_from(al, lf, lb);
+	unit_from(au, uf, ub);
+	rot_axis(p->Rl, al, th);
+	xf_about(L1, p->Rl, lb, L);
+	/* the upper arm: |U1 - L1| = |U - L| */
+	v3_sub(d0, U, L);
+	ulen2 = v3_dot(d0, d0);
+	for (it = 0; it < VH_POSE_ITER; it++) {
+		double e[3], t[3];
+		rot_axis(p->Ru, au, phi);
+		xf_about(U1, p->Ru, ub, U);
+		v3_sub(e, U1, L1);
+		g = v3_dot(e, e) - ulen2;
+		if (fabs(g) < VH_POSE_TOL)
+			break;
+		v3_sub(t, U1, ub);
+		v3_cross(d1, au, t);
+		dg = 2 * v3_dot(e, d1);
+		if (!(fabs(dg) > 0))
+			return -1;
+		phi -= g / dg;
+	}
+	if (it == VH_POSE_ITER)
+		return -1;
+	/* the upright: the ball-joint line d0 -> d1, then about d1 */
+	unit_from(d0, U, L);
+	unit_from(d1, U1, L1);
+	v3_cross(ax, d0, d1);
+	sn = v3_norm(ax);
+	cs = v3_dot(d0, d1);
+	if (sn > 0)
+		v3_scale(ax, 1 / sn, ax);
+	else
+		v3_set(ax, 1, 0, 0);
+	rot_axis(R1, ax, atan2(sn, cs));
+	v3_sub(ax, T, Tc);
+	tlen2 = v3_dot(ax, ax);
+	for (it = 0; it < VH_POSE_ITER; it++) {
+		double T1[3], e[3], t[3], dt[3];
+		rot_axis(R2, d1, psi);
+		m3_mul(p->Rp, R2, R1);
+		v3_sub(t, T, L);
+		m3_mul_v(T1, p->Rp, t);
+		v3_add(T1, T1, L1);
+		v3_sub(e, T1, Tc);
+		g = v3_dot(e, e) - tlen2;
+		if (fabs(g) < VH_POSE_TOL)
+			break;
+		v3_sub(t, T1, L1);
+		v3_cross(dt, d1, t);
+		dg = 2 * v3_dot(e, dt);
+		if (!(fabs(dg) > 0))
+			return -1;
+		psi -= g / dg;
+	}
+	if (it == VH_POSE_ITER)
+		return -1;
+	v3_copy(p->bl, lb);
+	v3_copy(p->bu, ub);
+	v3_copy(p->L0, L);
+	v3_copy(p->L1, L1);
+	{
+		double t[3], W1[3], S1[3];
+		v3_sub(t, W, L);
+		m3_mul_v(W1, p->Rp, t);
+		p->zw = L1[2] + W1[2];
+		xf_about(S1, p->Rl, lb, Sa);
+		v3_sub(t, S1, Sc);
+		p->len = v3_norm(t);
+	}
+	return 0;
+}
+
+/* The virtual-work balance at th: T(l) l' - Fnet z_w' (central
+ * differences); NAN when the linkage does not close there. */
+static double
+corner_balance(const vh_axle *a, int side, double th, double fnet)
+{
+	vh_pose p0, p1;
+	double h = 1e-6;
+
+	if (corner_pose(a, side, th - h, &p0) != 0 ||
+	    corner_pose(a, side, th + h, &p1) != 0)
+		return NAN;
+	return spring_tension(a, 0.5 * (p0.len + p1.len) - a->spring_l0) *
+	    (p1.len - p0.len) / (2 * h) - fnet * (p1.zw - p0.zw) / (2 * h);
+}
+
+/* The static pose estimate of corner c: the root of the balance nearest
+ * the design pose (scan, then bisection); the design pose itself when
+ * there is none within +-VH_POSE_MAXTH. */
+static void
+corner_static(const mbd_vehicle *v, int c, vh_pose *p)
+{
+	const vh_axle *a = &v->ax[c / 2];
+	int side = (c % 2) ? -1 : 1, k, i;
+	double xf = v->ax[0].loc[0] + v->ax[0].spindle[0];
+	double xr = v->ax[1].loc[0] + v->ax[1].spindle[0];
+	double M = mbd_vehicle_mass(v), mx = v->m_chassis * v->cg[0], fn, mus;
+	double th = 0, g0, lo = 0, hi = 0, glo = 0;
+
+	double rk[3];
+
+	for (k = 0; k < 2; k++) {
+		const vh_axle *x = &v->ax[k];
+		mx += 2 * (x->m_spindle + x->m_upright + x->m_uca + x->m_lca +
+		    x->m_wheel + x->m_belt) * (x->loc[0] + x->spindle[0]);
+	}
+	apt(&v->ax[0], v->ax[0].tierod_c, 1, rk);
+	mx += v->m_rack * rk[0];
+	/* the axle's share of the weight by the CoM's x, half per corner */
+	fn = M * VH_G / 2 * (c < 2 ? (mx / M - xr) : (xf - mx / M)) / (xf - xr);
+	mus = a->m_upright + a->m_spindle + a->m_wheel + a->m_belt +
+	    0.5 * (a->m_uca + a->m_lca);
+	fn -= mus * VH_G;
+	g0 = corner_balance(a, side, 0, fn);
+	if (isfinite(g0) && g0 != 0) {
+		/* the nearest sign change, alternating directions */
+		for (i = 1; i * VH_POSE_DTH <= VH_POSE_MAXTH && hi == lo; i++) {
+			int sgn;
+			for (sgn = -1; sgn <= 1 && hi == lo; sgn += 2) {
+				double t0 = sgn * (i - 1) * VH_POSE_DTH;
+				double t1 = sgn * i * VH_POSE_DTH;
+				double g1 = corner_balance(a, side, t1, fn);
+				double gp = i == 1 ? g0 : corner_balance(a, side, t0, fn);
+				if (isfinite(g1) && isfinite(gp) && (g1 > 0) != (gp > 0)) {
+					lo = t0;
+					hi = t1;
+					glo = gp;
+				}
+			}
+		}
+		if (hi != lo) {
+			for (i = 0; i < 60; i++) {
+				double m = 0.5 * (lo + hi), gm = corner_balance(a, side, m,
+				    fn);
+				if (!isfinite(gm))
+					break;
+				if ((gm > 0) == (glo > 0)) {
+					lo = m;
+					glo = gm;
+				} else {
+					hi = m;
+				}
+			}
+			th = 0.5 * (lo + hi);
+		}
+	}
+	if (corner_pose(a, side, th, p) != 0)
+		corner_pose(a, side, 0, p);
+}
+
+/* X of the upright (or wheel, belt) moved by the pose */
+static void
+pose_upright(const vh_pose *p, const double *X, double *o)
+{
+	double t[3];
+
+	v3_sub(t, X, p->L0);
+	m3_mul_v(o, p->Rp, t);
+	v3_add(o, o, p->L1);
+}
+
+static void
+w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg, const vh_pose *ps)
 {
 	const vh_axle *a = &v->ax[c / 2];
 	int side = (c % 2) ? -1 : 1;
@@ -815,7 +1087,8 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	(void)cg;
 	/* UCA */
 	snprintf(bn, sizeof bn, "%s_uca", n);
-	w_body(w, bn, a->m_uca, a->J_uca, 3, ucm, 0);
+	xf_about(P, ps->Ru, ps->bu, ucm);
+	w_body(w, bn, a->m_uca, a->J_uca, 3, P, ps->Ru, 0);
 	for (k = 0; k < 2; k++) {
 		double f[3], b[3];
 		const double *ar = k ? a->lca_f : a->uca_f, *br = k ? a->lca_b :
@@ -825,7 +1098,9 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 		pivot_orient(o1, sizeof o1, f, b);
 		if (k == 1) {
 			snprintf(bn, sizeof bn, "%s_lca", n);
-			w_body(w, bn, a->m_lca, a->J_lca, 3, lcm, 0);
+			double Q[3];
+			xf_about(Q, ps->Rl, ps->bl, lcm);
+			w_body(w, bn, a->m_lca, a->J_lca, 3, Q, ps->Rl, 0);
 		}
 		w_marker(w, "front", f, k ? lcm : ucm, o1);
 		w_marker(w, "rear", b, k ? lcm : ucm, o1);
@@ -840,7 +1115,8 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	}
 	/* upright */
 	snprintf(bn, sizeof bn, "%s_upright", n);
-	w_body(w, bn, a->m_upright, a->J_upright, 3, upc, 0);
+	pose_upright(ps, upc, P);
+	w_body(w, bn, a->m_upright, a->J_upright, 3, P, ps->Rp, 0);
 	apt(a, a->uca_u, side, P);
 	w_marker(w, "uca", P, upc, NULL);
 	apt(a, a->lca_u, side, P);
@@ -852,12 +1128,14 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg)
 	snprintf(bn, sizeof bn, "%s_wheel", n);
 	for (k = 0; k < 3; k++)
 		Jw[k] = a->J_spindle[k] + a->J_wheel[k];
-	w_body(w, bn, a->m_spindle + a->m_wheel, Jw, 3, wc, w->V / rd);
+	pose_upright(ps, wc, P);
+	w_body(w, bn, a->m_spindle + a->m_wheel, Jw, 3, P, ps->Rp, w->V / rd);
 	w_marker(w, "spindle", wc, wc, "xdeg -90");
 	w_marker(w, "centre", wc, wc, NULL);
 	/* belt ring */
 	snprintf(bn, sizeof bn, "%s_belt", n);
-	w_body(w, bn, a->m_belt, a->J_belt, 3, wc, w->V / rd);
+	pose_upright(ps, wc, P);
+	w_body(w, bn, a->m_belt, a->J_belt, 3, P, ps->Rp, w->V / rd);
 	w_marker(w, "centre", wc, wc, NULL);
 	/* joints */
 	fprintf(w->fp, "[joint %s_uca_ball]\ntype = spherical\ni = %s_upright.uca\n"
@@ -905,7 +1183,7 @@ w_chassis(vh_w *w, mbd_vehicle *v, const double *cg)
 	int c, k;
 	static const char *const arm[2] = { "uca", "lca" };
 
-	w_body(w, "chassis", v->m_chassis, v->J_chassis, 6, cg, 0);
+	w_body(w, "chassis", v->m_chassis, v->J_chassis, 6, cg, NULL, 0);
 	for (c = 0; c < 4; c++) {
 		const vh_axle *a = &v->ax[c / 2];
 		int side = (c % 2) ? -1 : 1;
@@ -948,6 +1226,7 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 	vh_w w;
 	double cg[3], rk[3], P[3], defl;
 	const vh_axle *f = &v->ax[0];
+	vh_pose ps[4];
 	int a;
 
 	w.fp = open_memstream(&mb->p, &mb->n);
@@ -959,7 +1238,10 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 	defl = mbd_vehicle_mass(v) * VH_G / 4 / f->tire.cz;
 	w.C[0] = r->start - f->loc[0] - r->speed * v->settle;
 	w.C[1] = r->lateral;
-	w.C[2] = zroad + f->tire.r0 - defl - (f->loc[2] + f->spindle[2]);
+	for (a = 0; a < 4; a++)
+		corner_static(v, a, &ps[a]);
+	/* the wheel centres (mean of the axles) at the loaded radius */
+	w.C[2] = zroad + f->tire.r0 - defl - 0.5 * (ps[0].zw + ps[2].zw);
 	v3_copy(cg, v->cg);
 	fprintf(w.fp, "[model]\ntitle = vehicle %s\ngravity = 0 0 -%.17g\n",
 	    v->name, VH_G);
@@ -982,7 +1264,7 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 	w_marker(&w, "rack_mount", rk, cg, "xdeg -90");
 	for (a = 0; a < 3; a++)
 		v->drv.rack0[a] = rk[a] - cg[a];
-	w_body(&w, "rack", v->m_rack, v->J_rack, 3, rk, 0);
+	w_body(&w, "rack", v->m_rack, v->J_rack, 3, rk, NULL, 0);
 	w_marker(&w, "mount", rk, rk, "xdeg -90");
 	w_marker(&w, "left", P, rk, NULL);
 	P[1] = -P[1];
@@ -993,7 +1275,7 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 		const vh_axle *x = &v->ax[a / 2];
 		apt(x, x->spindle, a % 2 ? -1 : 1, v->corner[a].c0);
 		v3_sub(v->corner[a].c0, v->corner[a].c0, cg);
-		w_corner(&w, v, a, cg);
+		w_corner(&w, v, a, cg, &ps[a]);
 	}
 	if (fclose(w.fp) != 0)
 		return -1;

@@ -1,7 +1,8 @@
 # mbd-run -V: the full vehicle (samples/vehicles/hmmwv.ini) end to end.
 #   - static equilibrium on a flat road: the four tire loads sum to the
 #     weight (0.1 %), left = right (1e-9), the front/rear split is the
-#     moment balance about the contact points (0.1 %);
+#     moment balance about the contact points (0.1 %); the start pose is
+#     within stated bounds of it;
 #   - a laterally symmetric road gives mirror-identical left/right
 #     channels;
 #   - flat road at constant speed: after the settle the chassis vertical
@@ -59,7 +60,7 @@ done
 
 # --- static equilibrium on a flat road -----------------------------------
 mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
-    -c "*_tire_fz,*_tire_cpx,$BODIES" -o st.csv
+    -c "*_tire_fz,*_tire_cpx,*_spring_length,cg_z,$BODIES" -o st.csv
 r=$(py "
 d = rd('st.csv'); m = float(meta('st.csv', 'total_mass')); W = m * 9.81
 fz = [d[c + '_tire_fz'][-1] for c in ('fl', 'fr', 'rl', 'rr')]
@@ -101,6 +102,18 @@ xG = sum(mass[b] * d[b + '.x'][-1] for b in mass) / M
 print('%.3g %.3g' % (abs(Ff * (xf - xr) / (M * 9.81 * (xG - xr)) - 1), abs(M / m - 1)))")
 check "static: front/rear split = moment balance about the contacts within 0.1 % ($r)" \
     py "exit(0 if ${r% *} < 1e-3 and ${r#* } < 1e-12 else 1)"
+
+# the start pose is an estimate of the static one (the design pose is
+# 50 mm of spring and 100 mm of chassis height away from it)
+mbd-run -V "$V" --flat --speed 0 --set run.settle=0 -t 0.001 \
+    -c "*_spring_length,cg_z" -o start.csv
+r=$(py "
+a = rd('start.csv'); b = rd('st.csv')
+print('%.3g %.3g' % (max(abs(a[c + '_spring_length'][0] - b[c + '_spring_length'][-1])
+    for c in ('fl', 'fr', 'rl', 'rr')), abs(a['cg_z'][0] - b['cg_z'][-1])))")
+set -- $r
+check "start pose: spring lengths within 5 mm of the settled ones ($1 m)" py "exit(0 if $1 < 5e-3 else 1)"
+check "start pose: chassis height within 3 mm of the settled one ($2 m)" py "exit(0 if $2 < 3e-3 else 1)"
 
 # --- flat road, constant speed ------------------------------------------
 mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 \
@@ -217,7 +230,7 @@ done
 check "metadata: total_mass, the vehicle digest, solver statistics" sh -c \
     "grep -q '^# total_mass = ' st.csv && grep -q '^# vehicle_crc32 = ' st.csv && grep -q '^# jacobian_evals = ' st.csv"
 mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
-    -c "*_tire_fz,*_tire_cpx,$BODIES" -o st2.csv
+    -c "*_tire_fz,*_tire_cpx,*_spring_length,cg_z,$BODIES" -o st2.csv
 check "deterministic: the same run writes the same rows" sh -c \
     "grep -v wall_time st.csv > a.txt; grep -v wall_time st2.csv > b.txt; cmp -s a.txt b.txt"
 
