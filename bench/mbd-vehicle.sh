@@ -4,8 +4,8 @@
 # The paper's manoeuvre: samples/vehicles/hmmwv.ini straight at 10 m/s
 # over a 13.7 m x 2.44 m rough road (bench/mkroad: 686 x 123 nodes at
 # 0.02 m, ~3 mm RMS, a wide band of wavelengths and a sub-grid ripple),
-# the front axle from the road's start over 13.7 m (1.37 s) after the 2 s
-# settle.  For the enveloping and the point tire, and for the default
+# the front axle from the road's start over 13.7 m (1.37 s) after the
+# 1.5 s settle.  For the enveloping and the point tire, and for the default
 # channels (123 columns every 1 ms) and a single channel: CPU time
 # (user + system of the whole process, best of 3), the run's own
 # wall_time_s, steps, residual and Jacobian evaluations, and the
@@ -38,8 +38,9 @@ cpu() {
 	echo "$best"
 }
 T=1.37
+S=$(sed -n 's/^settle = //p' "$V")
 settle_cpu=$(cpu -V "$V" -r rough.rgrd -t 0.001 -c cg_z)
-echo "settle alone (2 s simulated): cpu ${settle_cpu} s"
+echo "settle alone ($S s simulated): cpu ${settle_cpu} s"
 printf '%-11s %-8s %8s %8s %7s %7s %6s %9s %9s\n' tire channels cpu_s wall_s steps res jac rtf_all rtf_run
 for tire in enveloping point; do
 	for ch in default one; do
@@ -48,7 +49,7 @@ for tire in enveloping point; do
 		printf '%-11s %-8s %8s %8s %7s %7s %6s %9s %9s\n' $tire $ch "$t" \
 		    "$(meta out.csv wall_time_s)" "$(meta out.csv steps)" \
 		    "$(meta out.csv residual_evals)" "$(meta out.csv jacobian_evals)" \
-		    "$(awk -v t="$t" -v T=$T 'BEGIN { printf "%.2f", (T + 2) / t }')" \
+		    "$(awk -v t="$t" -v T=$T -v S="$S" 'BEGIN { printf "%.2f", (T + S) / t }')" \
 		    "$(awk -v t="$t" -v s="$settle_cpu" -v T=$T 'BEGIN { printf "%.2f", T / (t - s) }')"
 	done
 done

@@ -15,7 +15,7 @@
  * mirrored y -> -y).
  *
  * Controllers (documented in mbd-vehicle(5)):
- *  - speed: drive torque T = kp (V - vx) + ki s, s' = V - vx, vx the
+ *  - speed: drive torque T = kp (V - vx) + z, z' = ki (V - vx), vx the
  *    chassis CoM velocity along the chassis x axis, T split equally over
  *    the four wheels about their spin axes, the reaction on the uprights;
  *  - steering: a servo on the rack (the pinion's force on the rack,
@@ -61,9 +61,13 @@ typedef struct vh_tirectx {
 	const road *rd;
 } vh_tirectx;
 
+/* the settle's speed loop: critically damped at this angular frequency */
+#define VH_SETTLE_OMEGA 10.0
+
 typedef struct vh_driver {
 	double speed, lateral;
 	double kp, ki, tmax;
+	double kp_s, ki_s, t_fast;  /* the settle's speed loop, until t_fast */
 	double ky, kpsi, servo_k, servo_c, travel;
 	double rack0[3];   /* rack CoM relative to the chassis CoM, chassis axes */
 } vh_driver;
@@ -363,7 +367,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 	v->crc = crc32(crc32(0L, Z_NULL, 0), (const Bytef *)text, (uInt)len);
 	axle_defaults(&v->ax[0]);
 	axle_defaults(&v->ax[1]);
-	v->settle = 2;
+	v->settle = 1.5;
 	v->settle_rtol = 1e-3;
 	v->settle_atol = 1e-5;
 	v->rtol = 1e-4;
@@ -605,19 +609,24 @@ corner_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
 	return 0;
 }
 
-/* bodies: chassis, 4 wheels, 4 uprights; s[0] the speed error integral */
+/* bodies: chassis, 4 wheels, 4 uprights; s[0] the integral term of the
+ * torque, ki times the speed error's integral (so that the settle's
+ * faster loop hands over without a jump) */
 static int
 drive_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
     double *F, double *sdot, double *out)
 {
 	const vh_driver *d = ctx;
-	double vx, T, ax[3];
+	double vx, T, ax[3], kp = d->kp, ki = d->ki;
 	int k, i;
 
-	(void)t;
+	if (t < d->t_fast) {
+		kp = d->kp_s;
+		ki = d->ki_s;
+	}
 	vx = b[0].A[0] * b[0].v[0] + b[0].A[3] * b[0].v[1] + b[0].A[6] * b[0].v[2];
-	sdot[0] = d->speed - vx;
-	T = d->kp * (d->speed - vx) + d->ki * s[0];
+	sdot[0] = ki * (d->speed - vx);
+	T = kp * (d->speed - vx) + s[0];
 	if (T > d->tmax)
 		T = d->tmax;
 	if (T < -d->tmax)
@@ -1353,12 +1362,22 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		const char *dout[2] = { "torque", "speed_error" };
 		const char *sb[2] = { "chassis", "rack" };
 		const char *sout[3] = { "force", "travel", "command" };
-		/* the speed integral starts at the steady torque estimate, the
-		 * rolling resistance rr W r_d of the four tires */
+		/* the integral term starts at the steady torque estimate, the
+		 * rolling resistance rr W r_s of the four tires (P control
+		 * alone: none); during the first three quarters of the settle
+		 * the loop is critically damped at VH_SETTLE_OMEGA (the
+		 * vehicle's mass on the rolling radius, the wheels' spin
+		 * inertia on it), so the slow PI mode of a gentle driver has
+		 * died out when the output starts */
 		const tire_params *tp = &v->ax[0].tire;
-		double W = mbd_vehicle_mass(v) * VH_G;
-		double z0 = v->drv.ki > 0 ? tp->rr * W * (tp->r0 - W / 4 / tp->cz /
-		    3) / v->drv.ki : 0;
+		double W = mbd_vehicle_mass(v) * VH_G, rs = tp->r0 - W / 4 / tp->cz;
+		double z0 = v->drv.ki > 0 ? tp->rr * W * rs : 0, Mr = W / VH_G * rs;
+		for (k = 0; k < 2; k++)
+			Mr += 2 * (v->ax[k].J_spindle[1] + v->ax[k].J_wheel[1]) / rs;
+		v->drv.kp_s = 2 * VH_SETTLE_OMEGA * Mr;
+		v->drv.ki_s = v->drv.ki > 0 ? VH_SETTLE_OMEGA * VH_SETTLE_OMEGA * Mr :
+		    0;
+		v->drv.t_fast = 0.75 * v->settle;
 		if ((rc = mbd_system_add_user(s, "driver", db, 9, 1, &z0, 2, dout,
 		    drive_fn, &v->drv, e)) != RQ_OK)
 			goto fail;

@@ -78,7 +78,7 @@ echo "== 9. the HMMWV (22 bodies, 16 bushings, enveloping tires) at 10 m/s over 
 mkdir -p vruns
 seq 0 9 | xargs -P 2 -I{} mbd-run -V "$top/samples/vehicles/hmmwv.ini" -r roads.rgrd -i {} \
     --start 726 --distance 13.7 -c 'fl_lca_*_fz,fl_tire_fz,fl_spring_f,cg_az' -o vruns/run-{}.csv
-awk '/^# wall_time_s/ { w += $4; n++ } END { printf "  %d runs of 1.37 s simulated (after a 2 s settle), %.2f s of solver wall time each\n", n, w / n }' vruns/run-*.csv
+awk '/^# wall_time_s/ { w += $4; n++ } END { printf "  %d runs of 1.37 s simulated (after a 1.5 s settle), %.2f s of solver wall time each\n", n, w / n }' vruns/run-*.csv
 
 echo "== 10. the answer: the front-left LCA front bushing load across the 10 roads"
 ens-stats -c fl_lca_front_fz,cg_az --per-run veh-per-run.csv --rainflow m=5,neq=1e6 \
