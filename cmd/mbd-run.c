@@ -408,6 +408,7 @@ main(int argc, char **argv)
 	    NULL);
 	setd(&meta, "rtol", o.rtol);
 	setd(&meta, "atol", o.atol);
+	setd(&meta, "velocity_atol_scale", o.vatol_scale);
 	setd(&meta, "t_end", o.t_end);
 	setd(&meta, "dt_out", o.dt_out);
 	kv_setf(&meta, NULL, "unknowns", "%ld", st.unknowns);

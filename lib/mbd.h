@@ -46,7 +46,9 @@ typedef struct mbd_opts {
 	double t_end;   /* end time, s (> 0) */
 	double dt_out;  /* output step, s (> 0) */
 	double rtol;    /* IDA relative tolerance */
-	double atol;    /* IDA absolute tolerance (every component) */
+	double atol;    /* IDA absolute tolerance (positions, other states) */
+	double vatol_scale; /* velocities' absolute tolerance: this times atol
+	                       (1/s; > 0) */
 	int linsol;     /* enum mbd_linsol */
 	int jacobian;   /* enum mbd_jacobian */
 	int max_order;  /* BDF order limit, 1..5 */

@@ -1152,13 +1152,16 @@ do_solver(build *B, ini_sec *s)
 	double v;
 	int rc;
 
-	if ((rc = check_known(B, s, "t_end, dt_out, rtol, atol, h_max, "
-	    "linear_solver, jacobian, max_order")) != RQ_OK)
+	if ((rc = check_known(B, s, "t_end, dt_out, rtol, atol, "
+	    "velocity_atol_scale, h_max, linear_solver, jacobian, max_order")) !=
+	    RQ_OK)
 		return rc;
 	if ((rc = get_pos(B, s, "t_end", &o->t_end, 0)) != RQ_OK ||
 	    (rc = get_pos(B, s, "dt_out", &o->dt_out, 0)) != RQ_OK ||
 	    (rc = get_pos(B, s, "rtol", &o->rtol, 0)) != RQ_OK ||
 	    (rc = get_pos(B, s, "atol", &o->atol, 0)) != RQ_OK ||
+	    (rc = get_pos(B, s, "velocity_atol_scale", &o->vatol_scale, 0)) !=
+	    RQ_OK ||
 	    (rc = get_pos(B, s, "h_max", &o->h_max, 0)) != RQ_OK)
 		return rc;
 	if ((en = get(s, "linear_solver"))) {
@@ -1520,6 +1523,7 @@ mbd_model_parse(mbd_system **out, const char *text, size_t len,
 	s->opts.dt_out = 1e-3;
 	s->opts.rtol = 1e-6;
 	s->opts.atol = 1e-8;
+	s->opts.vatol_scale = 1;
 	s->opts.linsol = MBD_LS_KLU;
 	s->opts.jacobian = MBD_JAC_ANALYTIC;
 	s->opts.max_order = 5;

@@ -79,7 +79,11 @@ res_fn(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data)
 	    N_VGetArrayPointer(yp), N_VGetArrayPointer(rr));
 }
 
-/* Error weights: 1 / (rtol |y| + atol) for positions and velocities;
+/* Error weights: 1 / (rtol |y| + atol) for positions and auxiliary
+ * states, 1 / (rtol |y| + vatol_scale atol) for velocities (a position
+ * error of atol in a mode of angular frequency w comes with a velocity
+ * error of w atol: the scale is the frequency up to which the two are
+ * judged alike);
  * for the multipliers lambda and mu, which only the Newton convergence
  * test sees (IDASetSuppressAlg), the same times the step size h.  A
  * Newton correction of an index-2 variable is O(1/h) times the
@@ -96,12 +100,15 @@ ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 	const double *y = N_VGetArrayPointer(yy);
 	double *w = N_VGetArrayPointer(ewt), h = 0;
 	long k, ndiff = 13L * sim->s->nb, nalg = sim->n - sim->s->naux;
+	long nq = 7L * sim->s->nb;
+	double atv = sim->o.vatol_scale * sim->o.atol;
 
 	if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS)
 		return -1;
 	h = fabs(h);
 	for (k = 0; k < sim->n; k++) {
-		w[k] = 1 / (sim->o.rtol * fabs(y[k]) + sim->o.atol);
+		double at = k >= nq && k < ndiff ? atv : sim->o.atol;
+		w[k] = 1 / (sim->o.rtol * fabs(y[k]) + at);
 		if (k >= ndiff && k < nalg)
 			w[k] *= h;
 	}
@@ -218,7 +225,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 
 	*out = NULL;
 	if (!(o->t_end > 0) || !(o->dt_out > 0) || !(o->rtol > 0) ||
-	    !(o->atol > 0) || o->max_order < 1 || o->max_order > 5 ||
+	    !(o->atol > 0) || !(o->vatol_scale > 0) || o->max_order < 1 ||
+	    o->max_order > 5 ||
 	    !(o->h_max >= 0))
 		return rq_err_set(e, RQ_EARG, "bad solver settings");
 	if (!(sim = calloc(1, sizeof *sim)))

@@ -84,7 +84,8 @@ struct mbd_vehicle {
 	double m_rack, J_rack[3];
 	vh_axle ax[2];        /* front, rear */
 	vh_driver drv;
-	double settle, settle_rtol, settle_atol, rtol, atol, dt_out, h_max;
+	double settle, settle_rtol, settle_atol, rtol, atol, vatol_scale, dt_out,
+	    h_max;
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
@@ -195,6 +196,8 @@ all_params(vh_tab *t, mbd_vehicle *v)
 	padd(t, "solver", "atol", P_NUM, 1, &v->atol, NULL, 0);
 	padd(t, "solver", "dt_out", P_NUM, 1, &v->dt_out, NULL, 0);
 	padd(t, "solver", "h_max", P_NUM, 1, &v->h_max, NULL, 0);
+	padd(t, "solver", "velocity_atol_scale", P_NUM, 1, &v->vatol_scale, NULL,
+	    0);
 	axle_params(t, "front", &v->ax[0]);
 	axle_params(t, "rear", &v->ax[1]);
 }
@@ -339,9 +342,9 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 	}
 	if (!(v->settle >= 0) || !(v->rtol > 0) || !(v->atol > 0) ||
 	    !(v->settle_rtol > 0) || !(v->settle_atol > 0) ||
-	    !(v->dt_out > 0) || !(v->h_max >= 0))
+	    !(v->dt_out > 0) || !(v->h_max >= 0) || !(v->vatol_scale > 0))
 		return rq_err_set(e, RQ_EDATA, "%s: run.settle >= 0, solver.rtol, "
-		    "atol, dt_out > 0 expected", name);
+		    "atol, velocity_atol_scale, dt_out > 0 expected", name);
 	return RQ_OK;
 }
 
@@ -372,6 +375,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 	v->settle_atol = 1e-5;
 	v->rtol = 1e-4;
 	v->atol = 1e-6;
+	v->vatol_scale = 10;
 	v->dt_out = 1e-3;
 	v->max_order = 5;
 	all_params(t, v);
@@ -531,6 +535,7 @@ mbd_vehicle_solver(const mbd_vehicle *v, mbd_opts *o)
 {
 	o->rtol = v->rtol;
 	o->atol = v->atol;
+	o->vatol_scale = v->vatol_scale;
 	o->dt_out = v->dt_out;
 	o->h_max = v->h_max;
 	o->max_order = v->max_order;

@@ -131,6 +131,8 @@ test_errors(void)
 	    "bad linear solver");
 	bad("[solver]\nmax_order = 7\n", "expected an order 1 to 5",
 	    "bad max order");
+	bad("[solver]\nvelocity_atol_scale = 0\n", "must be positive",
+	    "a velocity tolerance scale of 0");
 	bad("[model]\ngravity = 0 0\n", "expected 3 numbers", "short gravity");
 	bad("[ground]\n", "repeats the section", "second [ground]");
 	{

@@ -144,6 +144,43 @@ test_slope(void)
 	    "(worst %.2g m)", worst);
 }
 
+/* velocity_atol_scale: 1 is the default exactly; a large scale loosens
+ * the velocities' absolute tolerance only (the sled's spin components
+ * are O(1) rad/s, its position error stays bounded by the positions'
+ * tolerance) */
+static void
+test_vatol(void)
+{
+	static run r0, r1, r2;
+	char t1[1024], t2[1024];
+	double worst = 0, a = 9.81 * sin(0.3);
+	int k, same = 1;
+
+	const char *sv = strstr(slope, "[solver]\n") + strlen("[solver]\n");
+	int hd = (int)(sv - slope);
+
+	snprintf(t1, sizeof t1, "%.*svelocity_atol_scale = 1\n%s", hd, slope, sv);
+	snprintf(t2, sizeof t2, "%.*svelocity_atol_scale = 1e4\n%s", hd, slope,
+	    sv);
+	if (!OK(simulate(slope, "sled.x,sled.z", &r0) == 0 &&
+	    simulate(t1, "sled.x,sled.z", &r1) == 0 &&
+	    simulate(t2, "sled.x,sled.z", &r2) == 0, "sled with velocity "
+	    "tolerance scales"))
+		return;
+	for (k = 0; k < r0.nrow; k++)
+		same &= r0.v[k][0] == r1.v[k][0] && r0.v[k][1] == r1.v[k][1];
+	OK(same && r0.nrow == r1.nrow && r0.st.steps == r1.st.steps,
+	    "velocity_atol_scale = 1: the default, bit for bit");
+	for (k = 0; k < r2.nrow; k++) {
+		double sl = 0.5 * a * r2.t[k] * r2.t[k];
+		worst = fmax(worst, fabs(r2.v[k][0] - sl * cos(0.3)));
+		worst = fmax(worst, fabs(r2.v[k][1] + sl * sin(0.3)));
+	}
+	OK(r2.st.steps <= r0.st.steps && worst < 1e-6, "velocity_atol_scale = "
+	    "1e4: %ld steps (default %ld), still within 1e-6 m (%.2g)",
+	    r2.st.steps, r0.st.steps, worst);
+}
+
 static const char cyl[] =
     "[model]\ngravity = 0 0 -9.81\n"
     "[solver]\nt_end = 1\ndt_out = 0.1\nrtol = 1e-10\natol = 1e-12\n"
@@ -309,6 +346,7 @@ main(void)
 {
 	test_cardan();
 	test_slope();
+	test_vatol();
 	test_cylindrical();
 	test_prismatic();
 	test_fixed();
