@@ -21,8 +21,10 @@
 #include "mbd_int.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 #include <sundials/sundials_linearsolver.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
@@ -32,11 +34,26 @@
  * (six sweeps: 1e5, hardly better). */
 #define MBD_RUIZ_SWEEPS 3
 
+/* KLU's factors after each set-up (P (Rs \ A) Q = L U, Rs in pivot
+ * order), extracted and turned into rows: L's strict lower part and U's
+ * strict upper part by rows (columns ascending), U's diagonal apart.  A
+ * solve is then two sweeps of dot products gathered in a register
+ * instead of KLU's column sweeps scattered through memory; every entry
+ * of the solution takes the same subtractions in the same order, so the
+ * bits are KLU's. */
+typedef struct ls_lu {
+	long cap_l, cap_u, cap_r;
+	SuiteSparse_long *Lp, *Li, *Up, *Ui, *P, *Q, *Rp, *Ri, *cnt;
+	double *Lx, *Ux, *Ud, *Rs, *Rx, *y;
+	int ok;             /* the arrays hold the current factors */
+} ls_lu;
+
 typedef struct ls_content {
 	SUNLinearSolver inner;
 	long n;
 	double *R, *C, *rmax, *cmax;
 	int sparse;
+	ls_lu lu;
 } ls_content;
 
 #define LSC(S) ((ls_content *)(S)->content)
@@ -73,11 +90,124 @@ pow2_rsqrt(double m)
 	return ldexp(1.0, ex - 1);
 }
 
+/* The CSC matrix (p, i, x) of order n by rows, in place (columns
+ * ascending within a row), through the scratch arrays of f. */
+static void
+to_rows(long n, SuiteSparse_long *p, SuiteSparse_long *i, double *x, ls_lu *f)
+{
+	long k, q, nz = p[n];
+
+	for (k = 0; k <= n; k++)
+		f->cnt[k] = 0;
+	for (q = 0; q < nz; q++)
+		f->cnt[i[q] + 1]++;
+	for (k = 0; k < n; k++)
+		f->cnt[k + 1] += f->cnt[k];
+	for (k = 0; k <= n; k++)
+		f->Rp[k] = f->cnt[k];
+	for (k = 0; k < n; k++)
+		for (q = p[k]; q < p[k + 1]; q++) {
+			long d = f->cnt[i[q]]++;
+			f->Ri[d] = k;
+			f->Rx[d] = x[q];
+		}
+	memcpy(p, f->Rp, (size_t)(n + 1) * sizeof *p);
+	memcpy(i, f->Ri, (size_t)nz * sizeof *i);
+	memcpy(x, f->Rx, (size_t)nz * sizeof *x);
+}
+
+/* Extracts the KLU factors into c->lu (c->lu.ok = 0 when that fails: the
+ * solves then go through KLU). */
+static void
+lu_extract(ls_content *c)
+{
+	ls_lu *f = &c->lu;
+	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
+	klu_l_symbolic *Sy = SUNLinSol_KLUGetSymbolic(c->inner);
+	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
+	long n = c->n, k, p, q;
+
+	f->ok = 0;
+	if (!N || !Sy || !Cm || Sy->nblocks != 1 || N->nzoff != 0)
+		return;
+	if (N->lnz > f->cap_l) {
+		free(f->Li);
+		free(f->Lx);
+		f->Li = malloc((size_t)N->lnz * sizeof *f->Li);
+		f->Lx = malloc((size_t)N->lnz * sizeof *f->Lx);
+		f->cap_l = f->Li && f->Lx ? N->lnz : 0;
+	}
+	if (N->unz > f->cap_u) {
+		free(f->Ui);
+		free(f->Ux);
+		f->Ui = malloc((size_t)N->unz * sizeof *f->Ui);
+		f->Ux = malloc((size_t)N->unz * sizeof *f->Ux);
+		f->cap_u = f->Ui && f->Ux ? N->unz : 0;
+	}
+	if (f->cap_l < N->lnz || f->cap_u < N->unz)
+		return;
+	if (!f->Ri || f->cap_r < (N->lnz > N->unz ? N->lnz : N->unz)) {
+		long m = N->lnz > N->unz ? N->lnz : N->unz;
+		free(f->Ri);
+		free(f->Rx);
+		f->Ri = malloc((size_t)m * sizeof *f->Ri);
+		f->Rx = malloc((size_t)m * sizeof *f->Rx);
+		f->cap_r = f->Ri && f->Rx ? m : 0;
+	}
+	if (!f->Lp) {
+		f->Lp = malloc((size_t)(n + 1) * sizeof *f->Lp);
+		f->Up = malloc((size_t)(n + 1) * sizeof *f->Up);
+		f->P = malloc((size_t)n * sizeof *f->P);
+		f->Q = malloc((size_t)n * sizeof *f->Q);
+		f->Ud = malloc((size_t)n * sizeof *f->Ud);
+		f->Rs = malloc((size_t)n * sizeof *f->Rs);
+		f->y = malloc((size_t)n * sizeof *f->y);
+		f->Rp = malloc((size_t)(n + 1) * sizeof *f->Rp);
+		f->cnt = malloc((size_t)(n + 1) * sizeof *f->cnt);
+	}
+	if (f->cap_l < N->lnz || f->cap_u < N->unz || !f->Lp || !f->Up ||
+	    !f->P || !f->Q || !f->Ud || !f->Rs || !f->y || !f->Rp || !f->cnt ||
+	    !f->Ri || !f->Rx)
+		return;
+	if (!klu_l_extract(N, Sy, f->Lp, f->Li, f->Lx, f->Up, f->Ui, f->Ux,
+	    NULL, NULL, NULL, f->P, f->Q, f->Rs, NULL, Cm))
+		return;
+	/* drop L's unit diagonal, move U's diagonal to Ud (keeping the order
+	 * of the other entries of each column) */
+	for (k = 0, q = 0; k < n; k++) {
+		p = f->Lp[k];
+		f->Lp[k] = q;
+		for (; p < f->Lp[k + 1]; p++)
+			if (f->Li[p] != k) {
+				f->Li[q] = f->Li[p];
+				f->Lx[q++] = f->Lx[p];
+			}
+	}
+	f->Lp[n] = q;
+	for (k = 0, q = 0; k < n; k++) {
+		p = f->Up[k];
+		f->Up[k] = q;
+		f->Ud[k] = 0;
+		for (; p < f->Up[k + 1]; p++)
+			if (f->Ui[p] == k) {
+				f->Ud[k] = f->Ux[p];
+			} else {
+				f->Ui[q] = f->Ui[p];
+				f->Ux[q++] = f->Ux[p];
+			}
+	}
+	f->Up[n] = q;
+	to_rows(n, f->Lp, f->Li, f->Lx, f);
+	to_rows(n, f->Up, f->Ui, f->Ux, f);
+	f->ok = 1;
+}
+
 static int
 ls_setup(SUNLinearSolver S, SUNMatrix A)
 {
 	ls_content *c = LSC(S);
 	long n = c->n, i, j, k, sweep;
+	int rc;
 
 	for (i = 0; i < n; i++)
 		c->R[i] = c->C[i] = 1;
@@ -127,7 +257,11 @@ ls_setup(SUNLinearSolver S, SUNMatrix A)
 					v[j * n + i] *= c->rmax[i] * c->cmax[j];
 		}
 	}
-	return SUNLinSolSetup(c->inner, A);
+	if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
+		return rc;
+	if (c->sparse)
+		lu_extract(c);
+	return 0;
 }
 
 static int
@@ -139,6 +273,32 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 	long i;
 	int rc;
 
+	if (c->sparse && c->lu.ok) {
+		/* x = C Q U^-1 L^-1 P Rs^-1 R b, as KLU's solve does it */
+		const ls_lu *f = &c->lu;
+		double *y = f->y;
+		long k, p;
+
+		for (k = 0; k < c->n; k++) {
+			i = f->P[k];
+			y[k] = c->R[i] * bd[i] / f->Rs[k];
+		}
+		for (k = 0; k < c->n; k++) {
+			double s = y[k];
+			for (p = f->Lp[k]; p < f->Lp[k + 1]; p++)
+				s -= f->Lx[p] * y[f->Li[p]];
+			y[k] = s;
+		}
+		for (k = c->n - 1; k >= 0; k--) {
+			double s = y[k];
+			for (p = f->Up[k + 1] - 1; p >= f->Up[k]; p--)
+				s -= f->Ux[p] * y[f->Ui[p]];
+			y[k] = s / f->Ud[k];
+		}
+		for (k = 0; k < c->n; k++)
+			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
+		return 0;
+	}
 	for (i = 0; i < c->n; i++)
 		xd[i] = c->R[i] * bd[i];
 	if ((rc = SUNLinSolSolve(c->inner, A, x, x, tol)) != 0)
@@ -164,6 +324,21 @@ ls_free(SUNLinearSolver S)
 	c = LSC(S);
 	if (c) {
 		SUNLinSolFree(c->inner);
+		free(c->lu.Lp);
+		free(c->lu.Li);
+		free(c->lu.Lx);
+		free(c->lu.Up);
+		free(c->lu.Ui);
+		free(c->lu.Ux);
+		free(c->lu.Ud);
+		free(c->lu.P);
+		free(c->lu.Q);
+		free(c->lu.Rs);
+		free(c->lu.y);
+		free(c->lu.Rp);
+		free(c->lu.Ri);
+		free(c->lu.Rx);
+		free(c->lu.cnt);
 		free(c->R);
 		free(c->C);
 		free(c->rmax);
