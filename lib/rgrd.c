@@ -28,6 +28,14 @@
 #include <sys/types.h>
 #include <zlib.h>
 
+/* The default encoding (level 0): Z_RLE at this level (zlib's run-length
+ * matcher ignores the level's search parameters), planes above this
+ * entropy in bits per byte stored (Huffman coding would save at most
+ * (8 - H)/8 of them, < 0.6%, at the cost of coding every byte). */
+#define RGRD_RLE_LEVEL 1
+#define RGRD_STORE_ENTROPY 7.95
+#define RGRD_MEM_LEVEL 8   /* zlib's default memLevel */
+
 static const unsigned char rgrd_magic[8] = { 'R', 'G', 'R', 'D', '\r', '\n',
 	0x1a, '\n' };
 static const unsigned char rgrd_end[8] = { 'R', 'G', 'R', 'D', 'E', 'N', 'D',
@@ -218,8 +226,10 @@ rgrd_writer_new(rgrd_writer **out, FILE *fp, const char *name, int level,
 		return rq_err_set(e, RQ_ENOMEM, "out of memory");
 	}
 	w->fp = fp;
-	w->level = level ? level : 1;
-	if (deflateInit(&w->zs, w->level) != Z_OK) {
+	w->level = level;
+	if (deflateInit2(&w->zs, level ? level : RGRD_RLE_LEVEL, Z_DEFLATED,
+	    MAX_WBITS, RGRD_MEM_LEVEL, level ? Z_DEFAULT_STRATEGY : Z_RLE) !=
+	    Z_OK) {
 		free(w->name);
 		free(w);
 		return rq_err_set(e, RQ_ENOMEM, "zlib: deflateInit failed");
@@ -366,24 +376,80 @@ rgrd_writer_begin(rgrd_writer *w, const rgrd_info *info, const char *layers,
 	return RQ_OK;
 }
 
+/* Shannon entropy, bits per byte, of the n bytes at p (n > 0). */
+static double
+byte_entropy(const unsigned char *p, size_t n)
+{
+	size_t h[4][256] = { { 0 } }, i;
+	double H = 0;
+	int c;
+
+	for (i = 0; i + 4 <= n; i += 4) {   /* four tables: no store stalls */
+		h[0][p[i]]++;
+		h[1][p[i + 1]]++;
+		h[2][p[i + 2]]++;
+		h[3][p[i + 3]]++;
+	}
+	for (; i < n; i++)
+		h[0][p[i]]++;
+	for (c = 0; c < 256; c++) {
+		size_t k = h[0][c] + h[1][c] + h[2][c] + h[3][c];
+		if (k) {
+			double q = (double)k / (double)n;
+			H -= q * log2(q);
+		}
+	}
+	return H;
+}
+
+/* Deflates the pending block into w->out.  An explicit level: one
+ * deflate call over the shuffled block (zlib's default strategy).  The
+ * default (level 0): each of the four byte planes in turn, a plane whose
+ * byte entropy exceeds RGRD_STORE_ENTROPY (the low mantissa bytes of a
+ * rough surface: white noise) as stored deflate blocks, the others with
+ * Z_RLE; one zlib stream either way (rgrd(5) unchanged). */
+static int
+deflate_block(rgrd_writer *w, size_t nfl, rq_err *e)
+{
+	int zrc, p;
+
+	if (deflateReset(&w->zs) != Z_OK)
+		return rq_err_set(e, RQ_ENOMEM, "zlib: deflateReset failed");
+	w->zs.next_out = w->out;
+	w->zs.avail_out = (uInt)w->cap_out;
+	if (w->level > 0) {
+		w->zs.next_in = w->shuf;
+		w->zs.avail_in = (uInt)(nfl * 4);
+		zrc = deflate(&w->zs, Z_FINISH);
+	} else
+		for (p = 0, zrc = Z_OK; p < 4 && zrc == Z_OK; p++) {
+			const unsigned char *plane = w->shuf + (size_t)p * nfl;
+			int store = byte_entropy(plane, nfl) > RGRD_STORE_ENTROPY;
+			/* deflateParams flushes what came before (Z_BLOCK) */
+			if (deflateParams(&w->zs, store ? 0 : RGRD_RLE_LEVEL,
+			    Z_RLE) != Z_OK)
+				return rq_err_set(e, RQ_ECOMPUTE, "zlib: "
+				    "deflateParams failed");
+			w->zs.next_in = (unsigned char *)plane;
+			w->zs.avail_in = (uInt)nfl;
+			zrc = deflate(&w->zs, p == 3 ? Z_FINISH : Z_NO_FLUSH);
+		}
+	if (zrc != Z_STREAM_END)
+		return rq_err_set(e, RQ_ECOMPUTE, "zlib: deflate failed (%d)",
+		    zrc);
+	return RQ_OK;
+}
+
 static int
 flush_block(rgrd_writer *w, rq_err *e)
 {
 	size_t nfl = w->slice_floats * w->in_block;
 	unsigned char bh[8];
-	int zrc, rc;
+	int rc;
 
 	shuffle4(w->shuf, w->raw, nfl);
-	if (deflateReset(&w->zs) != Z_OK)
-		return rq_err_set(e, RQ_ENOMEM, "zlib: deflateReset failed");
-	w->zs.next_in = w->shuf;
-	w->zs.avail_in = (uInt)(nfl * 4);
-	w->zs.next_out = w->out;
-	w->zs.avail_out = (uInt)w->cap_out;
-	zrc = deflate(&w->zs, Z_FINISH);
-	if (zrc != Z_STREAM_END)
-		return rq_err_set(e, RQ_ECOMPUTE, "zlib: deflate failed (%d)",
-		    zrc);
+	if ((rc = deflate_block(w, nfl, e)) != RQ_OK)
+		return rc;
 	le_put32(bh, (uint32_t)w->zs.total_out);
 	le_put32(bh + 4, crc(w->out, w->zs.total_out));
 	if ((rc = wr(w, bh, 8, e)) != RQ_OK ||

@@ -57,8 +57,13 @@ typedef struct rgrd_info {
 typedef struct rgrd_writer rgrd_writer;
 
 /* Creates a writer on fp (not owned).  name is used in messages.
- * level is the zlib level 1..9 (0 for the default, 1).  Returns RQ_OK or
- * RQ_ENOMEM. */
+ * level 0 is the default encoding: each byte plane of a shuffled block
+ * deflated with zlib's run-length strategy (Z_RLE), or as stored deflate
+ * blocks when its bytes are white noise (the low mantissa bytes of a
+ * rough surface) -- several times faster than level 1 and no larger on
+ * road grids.  level 1..9 is that zlib level with zlib's default
+ * strategy.  Both write the same format (any zlib reads either).
+ * Returns RQ_OK, RQ_EARG (level) or RQ_ENOMEM. */
 int rgrd_writer_new(rgrd_writer **out, FILE *fp, const char *name, int level,
     rq_err *e);
 

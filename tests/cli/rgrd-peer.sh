@@ -17,6 +17,10 @@ check "2x2 x 2 frames csv -> rgrd" $R -i all -o frames.rgrd frames.csv
 # two layers, one node (2,1) missing: nan in both layers
 printf 'x,y,z,mu\n0,0,1,0.5\n0,1,2,0.6\n1,0,3.25,0.7\n1,1,-4,0.8\n2,0,5e-3,0.9\n' > mu.csv
 check "x,y,z,mu csv -> 2-layer rgrd" $R -o mu.rgrd mu.csv
+# a rough road as grf-sample writes it (white-noise low mantissa bytes:
+# the default encoding stores those planes, run-length codes the others)
+printf '# format = grf-model 1\n# kernel = se\n# dims = 2\n# mean = const\n# beta = 2.1\n# sigma2 = 0.00058\n# ell = 0.23,0.69\n# nugget = 0\nx,y,z\n' > se.grf
+check "grf-sample: 2 frames of 501 x 81 -> rgrd" grf-sample --prior --method fft -m se.grf -R 0/10/0/4 -I 0.02/0.05 -n 2 -o gs.rgrd
 
 # cmp.py PEER_OUT XYZ_OUT: the peer's --values against road-to-rgr's xyz
 # (--keep-nan, rows x outer, y inner; a leading frame column with -i all).
@@ -70,8 +74,8 @@ if at != len(rows):
 print("%d frames, %d nodes" % (len(frames), nodes))
 EOF
 
-for f in bb frames mu; do
-	all=; [ $f = frames ] && all="-i all"
+for f in bb frames mu gs; do
+	all=; [ $f = frames ] || [ $f = gs ] && all="-i all"
 	python3 "$PEER" --values $f.rgrd > $f.peer 2> $f.err
 	check "peer reads $f.rgrd (exit 0)" test $? -eq 0
 	$R $all -f xyz --keep-nan $f.rgrd > $f.xyz

@@ -3,7 +3,8 @@
  * extremes), multi-frame streams read sequentially, through a pipe-like
  * non-seekable stream and by random access; every truncation point and
  * every single flipped bit of a small file detected; impossible headers
- * refused by the writer.
+ * refused by the writer; the default encoding (byte planes run-length
+ * coded or stored) and explicit zlib levels all round-trip.
  */
 #define _GNU_SOURCE
 #include <float.h>
@@ -372,6 +373,110 @@ test_writer_refuses(void)
 	free(buf);
 }
 
+/* A rough road of nx x ny x 2: a smooth surface plus uniform noise of
+ * 1 cm (some 10^5 float32 ulps at 2 m: its two low bytes white noise)
+ * in layer 0, a standard deviation of 1 mm with 0.1 mm noise in layer 1. */
+static float
+road_val(uint64_t i, uint32_t j, uint32_t l)
+{
+	uint64_t h = (i * 0x9E3779B97F4A7C15ull) ^ (j * 0xC2B2AE3D27D4EB4Full) ^
+	    ((uint64_t)l << 56);
+	double u;
+
+	h ^= h >> 29;
+	h *= 0xBF58476D1CE4E5B9ull;
+	h ^= h >> 32;
+	u = (double)(h % 1000003) / 1000003.0 - 0.5;
+	if (l == 1)
+		return (float)(1e-3 + 1e-4 * u);
+	return (float)(2.1 + 0.02 * sin(0.3 * (double)i) * cos(0.2 * j) +
+	    0.01 * u);
+}
+
+/* Writes a 3000 x 81 x 2 road frame at zlib level `level`. */
+static unsigned char *
+road_stream(int level, size_t *len, int *rc)
+{
+	char *buf = NULL;
+	size_t n = 0;
+	FILE *fp = open_memstream(&buf, &n);
+	rgrd_writer *w;
+	rq_err e;
+	float s[2 * 81];
+	rgrd_info in = { .nx = 3000, .ny = 81, .nlayers = 2, .dx = 0.02,
+		.dy = 0.05 };
+	uint64_t i;
+	uint32_t j;
+
+	*rc = rgrd_writer_new(&w, fp, "mem", level, &e);
+	if (*rc == RQ_OK)
+		*rc = rgrd_writer_begin(w, &in, "z,mu", NULL, &e);
+	for (i = 0; *rc == RQ_OK && i < in.nx; i++) {
+		for (j = 0; j < 2 * 81; j++)
+			s[j] = road_val(i, j % 81, j / 81);
+		*rc = rgrd_writer_slice(w, s, &e);
+	}
+	if (*rc == RQ_OK)
+		*rc = rgrd_writer_end(w, &e);
+	rgrd_writer_free(w);
+	fclose(fp);
+	*len = n;
+	return (unsigned char *)buf;
+}
+
+static void
+test_encodings(void)
+{
+	static const int levels[] = { 0, 1, 6, 9 };
+	size_t n, sizes[4], k;
+	rgrd_writer *w;
+	rq_err e;
+
+	for (k = 0; k < 4; k++) {
+		int rc, ok = 1, got;
+		unsigned char *b = road_stream(levels[k], &n, &rc);
+		FILE *fp = mem_open(b, n);
+		rgrd_reader *r;
+		rgrd_info in;
+		const float *s;
+		uint64_t i = 0;
+		uint32_t j;
+		unsigned long mlen;
+
+		sizes[k] = n;
+		rgrd_reader_new(&r, fp, "mem", &e);
+		got = rc == RQ_OK ? rgrd_reader_next(r, &in, &e) : -1;
+		while (got == 1 && (got = rgrd_reader_slice(r, &s, &e)) == 1) {
+			for (j = 0; j < 2 * 81; j++) {
+				float v = road_val(i, j % 81, j / 81);
+				if (memcmp(&s[j], &v, 4) != 0)
+					ok = 0;
+			}
+			i++;
+		}
+		OK(rc == RQ_OK && got == 0 && ok && i == 3000, "level %d: a "
+		    "3000 x 81 x 2 road round-trips bit for bit (%zu bytes)",
+		    levels[k], n);
+		rgrd_reader_free(r);
+		fclose(fp);
+		if (k == 0) {
+			/* the first block's zlib stream starts (after the
+			 * 2-byte zlib header) with plane 0, white noise: a
+			 * stored deflate block, BTYPE 00 (RFC 1951 3.2.3) */
+			mlen = (unsigned long)b[36] | (unsigned long)b[37] << 8;
+			OK(((b[RGRD_HEADER_SIZE + mlen + 4 + 8 + 2] >> 1) & 3) == 0,
+			    "default: the white-noise byte plane is stored");
+		}
+		free(b);
+	}
+	OK(sizes[0] <= sizes[1], "default no larger than level 1 on a rough "
+	    "road (%zu <= %zu bytes)", sizes[0], sizes[1]);
+	OK(rgrd_writer_new(&w, stdout, "x", 10, &e) == RQ_EARG && !w,
+	    "level 10 refused: %s", e.msg);
+	OK(rgrd_writer_new(&w, stdout, "x", -1, &e) == RQ_EARG && !w,
+	    "level -1 refused");
+}
+
 int
 main(void)
 {
@@ -381,5 +486,6 @@ main(void)
 	test_truncation();
 	test_bit_flips();
 	test_writer_refuses();
+	test_encodings();
 	return tap_done();
 }
