@@ -44,6 +44,19 @@
  * times (Dietrich & Newsam: the needed padding is a few length-scales). */
 #define EMBED_GROW 1.5
 #define EMBED_MAX_STEPS 12
+/* Beyond the lag at which the kernel has fallen below EMBED_TAIL_TOL
+ * times sigma2 (below double round-off of the covariance), it is taken
+ * as 0: an axis of n nodes whose kernel reach is L < n - 2 nodes is
+ * embedded in a circle of m >= n + L nodes instead of 2 (n - 1).  The
+ * circulant c(d) = k(min(d, m - d)) then differs from the covariance
+ * only at lags >= m - n + 1 > L, where both are below the tolerance
+ * (the minimal embedding of Dietrich & Newsam 1997 rests on exactly
+ * this: c must agree with k at lags 0 .. n - 1); on a road much longer
+ * than the correlation length this halves the noise and the
+ * transforms.  The stationary families here are positive and
+ * decreasing in each |u_d|, so the first lag below the tolerance along
+ * an axis (the other at lag 0) bounds all further ones. */
+#define EMBED_TAIL_TOL 1e-16
 /* An axis is grown when the kernel at its wrap-around lag is at least
  * this share of the other axis's (growing an axis along which the
  * kernel has died out changes nothing). */
@@ -402,6 +415,15 @@ lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
 	return 0;
 }
 
+/* A separable embedding whose lattice is the grid (no datum outside
+ * it): the lattice field T is laid out as f, and serves as f. */
+static int
+fft_f_is_T(const grf_sampler *s)
+{
+	return s->sep && s->ox == 0 && s->oy == 0 && s->cnx == s->g.nx &&
+	    s->cny == s->g.ny;
+}
+
 /* Bytes of the fft plan for an mx x my padding (sep: my = cny, the
  * spectrum along x alone, plus the cross-track square root). */
 static double
@@ -418,7 +440,8 @@ fft_mem(const grf_sampler *s, size_t mx, size_t my)
 		spec = (double)(mx / 2 + 1) * (double)(my / 2 + 1);
 	}
 	wsb = (s->sep ? 0 : M * 8) + crow * (double)(s->sep ? my : my / 2 +
-	    1) * 16 + (double)s->nf * 8 + (double)s->n * 8;
+	    1) * 16 + (fft_f_is_T(s) ? 0 : (double)s->nf * 8) +
+	    (double)s->n * 8;
 	if (s->sep)
 		wsb += (double)s->cnx * (double)my * 8;
 	if (T > 1)
@@ -555,6 +578,40 @@ setup_cross(grf_sampler *s, rq_err *e)
 	return RQ_OK;
 }
 
+/* The kernel's reach along axis d (0 x, 1 y): the smallest L < nmax
+ * with |k| <= EMBED_TAIL_TOL sigma2 at lag (L + 1) steps (the other
+ * axis at lag 0), or nmax if there is none. */
+static size_t
+kernel_reach(const grf_sampler *s, int d, size_t nmax)
+{
+	double step = d == 0 ? s->g.dx : s->g.dy, x0[GRF_MAX_DIM] = { 0 };
+	double x[GRF_MAX_DIM] = { 0 }, k;
+	int sep = grf_kernel_separable(s->k.kind);
+	size_t L;
+
+	for (L = 0; L < nmax; L++) {
+		x[d] = (double)(L + 1) * step;
+		k = sep ? grf_kernel_factor(&s->k, d, x[d], NULL) :
+		    grf_kernel_eval(&s->k, x, x0, NULL) / s->k.sigma2;
+		if (fabs(k) <= EMBED_TAIL_TOL)
+			return L;
+	}
+	return nmax;
+}
+
+/* Circle length for an axis of n nodes, kernel reach L, growth factor
+ * grow: n + L (EMBED_TAIL_TOL) when that is shorter than the minimal
+ * 2 (n - 1), else 2 (n - 1) grow; even, FFTW-fast. */
+static size_t
+axis_len(size_t n, size_t L, double grow)
+{
+	if (n <= 1)
+		return 1;
+	if (grow == 1 && n + L < 2 * (n - 1))
+		return fft_size(n + L);
+	return fft_size((size_t)ceil(2.0 * (double)(n - 1) * grow));
+}
+
 /* Chooses the padding (growing it until the embedding is non-negative
  * definite), roots the spectrum, places the data and plans the FFTs.
  * Separable kernels on up to FFT_SEP_MAX_NY lateral nodes are embedded
@@ -571,13 +628,15 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 	double *R;
 	fftw_complex *C;
 
+	size_t Lx, Ly;
+
 	s->sep = grf_kernel_separable(s->k.kind) && s->dim == 2 &&
 	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY;
+	Lx = kernel_reach(s, 0, s->cnx);
+	Ly = s->dim == 2 ? kernel_reach(s, 1, s->cny) : 0;
 	for (step = 0;; step++) {
-		mx = s->cnx > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cnx
-		    - 1) * grow[0])) : 1;
-		my = s->cny > 1 ? fft_size((size_t)ceil(2.0 * (double)(s->cny
-		    - 1) * grow[1])) : 1;
+		mx = axis_len(s->cnx, Lx, grow[0]);
+		my = axis_len(s->cny, Ly, grow[1]);
 		if (s->sep)
 			my = s->cny;
 		if (s->o.max_mem > 0 && fft_mem(s, mx, my) > s->o.max_mem) {
@@ -770,23 +829,26 @@ fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
 		noise_row(s, ix, R + ix * my, seed, index);
 }
 
-/* f += the grid part of the padded array R (ld its leading dimension
- * in the column layout: mx for R, cnx for the lattice array T). */
+/* f += the grid part of a lattice array A: in the column layout (cols:
+ * A[iy ld + ix], the padded R of a separable embedding, ld = s->ldr) or
+ * the row layout (A[ix ld + iy]: the 2-D padded R, ld = my, and the
+ * separable lattice field T, ld = cny). */
 static void
-fft_gather(const grf_sampler *s, const double *R, size_t ld, double *f)
+fft_gather(const grf_sampler *s, const double *A, int cols, size_t ld,
+    double *f)
 {
 	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
 
-	if (s->sep) {
+	if (cols) {
 		for (iy = 0; iy < ny; iy++) {
-			const double *col = R + (iy + s->oy) * ld + s->ox;
+			const double *col = A + (iy + s->oy) * ld + s->ox;
 			for (ix = 0; ix < s->g.nx; ix++)
 				f[ix * ny + iy] += col[ix];
 		}
 		return;
 	}
 	for (ix = 0; ix < s->g.nx; ix++) {
-		const double *row = R + (ix + s->ox) * s->my + s->oy;
+		const double *row = A + (ix + s->ox) * ld + s->oy;
 		double *out = f + ix * ny;
 		for (iy = 0; iy < ny; iy++)
 			out[iy] += row[iy];
@@ -816,24 +878,31 @@ fft_kriging(const grf_sampler *s, ws *w, const double *b)
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
 }
 
+/* f += the model's mean function at the grid nodes. */
 static void
-mean_fill(const grf_sampler *s, double *f)
+mean_add(const grf_sampler *s, double *f)
 {
 	double x[GRF_MAX_DIM];
 	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
 
-	if (s->m->nbeta == 0) {
-		memset(f, 0, s->nf * sizeof *f);
+	if (s->m->nbeta == 0)
 		return;
-	}
 	for (ix = 0; ix < s->g.nx; ix++) {
+		double *row = f + ix * ny;
 		x[0] = s->g.x0 + (double)ix * s->g.dx;
 		for (iy = 0; iy < ny; iy++) {
 			if (s->dim == 2)
 				x[1] = s->g.y0 + (double)iy * s->g.dy;
-			f[ix * ny + iy] = mean_at(s->m, x);
+			row[iy] += mean_at(s->m, x);
 		}
 	}
+}
+
+static void
+mean_fill(const grf_sampler *s, double *f)
+{
+	memset(f, 0, s->nf * sizeof *f);
+	mean_add(s, f);
 }
 
 static void
@@ -842,40 +911,46 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	size_t i, n = s->n;
 	double sn = sqrt(s->m->nugget);
 	const double *Z = w->R;
-	size_t ld = s->ldr;
 
 	fft_noise(s, w->R, seed, index, w->T);
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
 	fft_scale(s, w->C, 1);
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
 	if (s->sep) {
-		/* the cross-track factor on the lattice rows: T = R_lat Sy
-		 * (column layout: R_lat is cnx x cny with leading dim mx) */
-		cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans,
-		    (int)s->cnx, (int)s->my, (int)s->my, 1.0, w->R,
-		    (int)s->ldr, s->Sy, (int)s->my, 0.0, w->T, (int)s->cnx);
+		/* the cross-track factor on the lattice rows: T = Sy R_lat^T,
+		 * cny x cnx column-major (R_lat: the cnx x cny head of the
+		 * column layout, leading dim ldr), i.e. the row layout
+		 * T[ix cny + iy] of the grid */
+		cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans,
+		    (int)s->my, (int)s->cnx, (int)s->my, 1.0, s->Sy,
+		    (int)s->my, w->R, (int)s->ldr, 0.0, w->T, (int)s->my);
 		Z = w->T;
-		ld = s->cnx;
 	}
-	mean_fill(s, w->f);
-	fft_gather(s, Z, ld, w->f);
+	/* the unconditional draw at the data, before f (which may be T)
+	 * gets the mean */
+	for (i = 0; i < n; i++) {
+		size_t q = s->dnode[i];
+		if (s->sep)    /* R index jy ldr + ix -> T index ix cny + jy */
+			q = q % s->ldr * s->my + q / s->ldr;
+		w->zd[i] = Z[q] + sn * rng_normal_at(seed, index,
+		    GRF_NOISE_DATA + i);
+	}
+	if (w->f == w->T)
+		mean_add(s, w->f);
+	else {
+		mean_fill(s, w->f);
+		fft_gather(s, Z, 0, s->my, w->f);
+	}
 	if (n == 0)
 		return;
 	/* kriging the residual: b = alpha - (K_DD + nugget I)^-1 (f_u,D +
 	 * eps), f += K_GD b */
-	for (i = 0; i < n; i++) {
-		size_t q = s->dnode[i];
-		if (s->sep)    /* R index jy mx + ix -> T index jy cnx + ix */
-			q = q / s->ldr * s->cnx + q % s->ldr;
-		w->zd[i] = Z[q] + sn * rng_normal_at(seed, index,
-		    GRF_NOISE_DATA + i);
-	}
 	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
 	    (lapack_int)n, w->zd, (lapack_int)n);
 	for (i = 0; i < n; i++)
 		w->zd[i] = s->alpha[i] - w->zd[i];
 	fft_kriging(s, w, w->zd);
-	fft_gather(s, w->R, s->ldr, w->f);
+	fft_gather(s, w->R, s->sep, s->sep ? s->ldr : s->my, w->f);
 }
 
 /* ---------------------------------------------------------------- */
@@ -987,8 +1062,9 @@ ws_free(ws *w)
 	if ((void *)w->C != (void *)w->R)
 		fftw_free(w->C);
 	fftw_free(w->R);
+	if (w->f != w->T)
+		free(w->f);
 	free(w->T);
-	free(w->f);
 	free(w->zd);
 	free(w->w);
 	free(w->buf);
@@ -1003,9 +1079,8 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 	*out = NULL;
 	if (!w)
 		return oom(e);
-	w->f = malloc(s->nf * sizeof *w->f);
 	w->zd = malloc((s->n ? s->n : 1) * sizeof *w->zd);
-	if (!w->f || !w->zd)
+	if (!w->zd)
 		goto fail;
 	if (s->method == GRF_METHOD_FFT) {
 		w->R = fftw_malloc(s->nR * sizeof *w->R);
@@ -1016,7 +1091,12 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 		if (s->sep && !(w->T = malloc((s->cnx > NOISE_BLOCK ? s->cnx :
 		    NOISE_BLOCK) * s->my * sizeof *w->T)))
 			goto fail;
-	} else if (s->method == GRF_METHOD_DENSE &&
+		if (fft_f_is_T(s))
+			w->f = w->T;
+	}
+	if (!w->f && !(w->f = malloc(s->nf * sizeof *w->f)))
+		goto fail;
+	if (s->method == GRF_METHOD_DENSE &&
 	    !(w->w = malloc(s->nf * sizeof *w->w)))
 		goto fail;
 	if (with_buf && !(w->buf = malloc(s->g.nx * s->g.ny * sizeof
@@ -1357,7 +1437,7 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 				return rc;
 			}
 			fft_kriging(s, w, s->alpha);
-			fft_gather(s, w->R, s->ldr, f);
+			fft_gather(s, w->R, s->sep, s->sep ? s->ldr : s->my, f);
 			ws_free(w);
 		}
 	}

@@ -11,6 +11,8 @@
  *     prior variance sigma2;
  *   - determinism: threads 1 = 3,
  *     realization k independent of how many are drawn;
+ *   - the embedding truncated at the kernel's reach on long domains
+ *     (size, moments, the kriging mean);
  *   - the embedding's failure and --approx, nonstationary kernels, the
  *     memory refusal.
  */
@@ -596,7 +598,7 @@ test_failures(void)
 	{
 		grf_grid g4 = { 0, 0, 0.01, 0.01, 8000, 400 };
 		o.method = GRF_METHOD_AUTO;
-		o.max_mem = 64.0 * 1024 * 1024;
+		o.max_mem = 16.0 * 1024 * 1024;  /* the plan: about 50 MiB */
 		rc = grf_sampler_new(&s, &m, &g4, &o, &e);
 		OK(rc == RQ_ENOMEM && strstr(e.msg, "MiB"), "a plan beyond "
 		    "max_mem is refused with its estimate: %s", e.msg);
@@ -622,6 +624,68 @@ test_failures(void)
 			grf_sampler_free(s);
 	}
 	grf_model_free(&m);
+}
+
+/* The embedding of a domain longer than the kernel's reach (lag at
+ * which it falls below 1e-16 sigma2): a circle of n + reach nodes, not
+ * 2 (n - 1); its metadata says so, and its draws (prior, and
+ * conditional: kriging by convolution with the same embedding) match
+ * the exact moments; the posterior mean (the same convolution) equals
+ * the dense reference to MEAN_RTOL. */
+static void
+test_truncated(void)
+{
+	static const struct { const char *what; grf_kind kind; int dim;
+		double ellx; size_t nx, ny, mx_max; } c[3] = {
+		/* se reach 8.6 ell: 11 nodes at 0.2 (1-D), 9 at 0.25 */
+		{ "1-D se", GRF_SE, 1, 0.25, 30, 1, 42 },
+		{ "2-D se (separable)", GRF_SE, 2, 0.25, 17, 2, 28 },
+		/* matern32 reach 23 ell: 10 nodes */
+		{ "2-D matern32", GRF_M32, 2, 0.1, 16, 2, 28 },
+	};
+	int k, prior;
+
+	for (k = 0; k < 3; k++)
+		for (prior = 1; prior >= 0; prior--) {
+			grf_model m;
+			grf_grid g;
+			grf_sampler *s;
+			kv_list meta = { 0 };
+			rq_err e;
+			char what[96];
+			size_t mx = 0, my = 0;
+			const char *emb;
+
+			if (c[k].dim == 1)
+				model_1d(&m, c[k].kind, &g, 0);
+			else
+				model_se2(&m, c[k].kind, &g);
+			m.par[1] = c[k].ellx;
+			g.nx = c[k].nx;
+			g.ny = c[k].ny;
+			snprintf(what, sizeof what, "fft %s, %zu x %zu, ell_x "
+			    "%g (truncated embedding) %s", c[k].what, g.nx,
+			    g.ny, c[k].ellx, prior ? "prior" : "conditional");
+			if (new_sampler(&s, &m, &g, GRF_METHOD_FFT, prior, 1) ==
+			    RQ_OK) {
+				grf_sampler_meta(s, &meta, &e);
+				emb = kv_get(&meta, "embedding");
+				if (emb)
+					sscanf(emb, "%zu x %zu", &mx, &my);
+				OK(mx >= g.nx && mx <= c[k].mx_max && mx < 2 *
+				    (g.nx - 1), "%s: embedding %s along x is "
+				    "n + reach, below the minimal 2 (n - 1) = %zu",
+				    what, emb ? emb : "?", 2 * (g.nx - 1));
+				kv_free(&meta);
+				grf_sampler_free(s);
+			} else
+				OK(0, "%s: set-up", what);
+			test_mc(what, &m, &g, GRF_METHOD_FFT, prior);
+			if (!prior)   /* the kriging convolution, to 1e-8 */
+				test_mean_reference(what, &m, &g,
+				    GRF_METHOD_FFT);
+			grf_model_free(&m);
+		}
 }
 
 int
@@ -697,6 +761,7 @@ main(void)
 	    &g, GRF_METHOD_STREAM, 0);
 	grf_model_free(&m);
 
+	test_truncated();
 	test_determinism();
 	test_crn();
 	test_failures();
