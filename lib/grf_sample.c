@@ -11,6 +11,7 @@
  * the dense posterior factor, the embedding's spectrum, the FFTW plans)
  * is done once in grf_sampler_new.
  */
+#define _DEFAULT_SOURCE   /* madvise, MADV_HUGEPAGE */
 #include "grf_sample.h"
 
 #include <cblas.h>
@@ -20,6 +21,8 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include "grf_stream.h"
 #include "rng.h"
@@ -70,6 +73,8 @@
 /* Nodes per block of the kriging variance (n x block scratch). */
 #define STD_BLOCK 256
 #define MIB (1024.0 * 1024.0)
+/* Workspace arrays from this size on are given huge pages. */
+#define HUGE_MIN_BYTES (8u << 20)
 
 static const char *const method_names[GRF_NMETHODS] = { "auto", "dense",
 	"fft", "stream" };
@@ -1054,6 +1059,29 @@ draw_stream(const grf_sampler *s, stream_ctx *c, rq_err *e)
 
 /* ---------------------------------------------------------------- */
 
+/* Asks for transparent huge pages on the whole pages of a large
+ * workspace array (Linux; elsewhere, or when refused, nothing changes):
+ * first touching 10^8 bytes in 4 KiB pages is tens of thousands of page
+ * faults, a third of a realization's time on a road. */
+static void
+huge_pages(void *p, size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+	long pg = sysconf(_SC_PAGESIZE);
+	uintptr_t a = (uintptr_t)p, b = a + bytes;
+
+	if (pg <= 0 || bytes < HUGE_MIN_BYTES)
+		return;
+	a = (a + (uintptr_t)pg - 1) / (uintptr_t)pg * (uintptr_t)pg;
+	b = b / (uintptr_t)pg * (uintptr_t)pg;
+	if (b > a)
+		(void)madvise((void *)a, b - a, MADV_HUGEPAGE);
+#else
+	(void)p;
+	(void)bytes;
+#endif
+}
+
 static void
 ws_free(ws *w)
 {
@@ -1091,6 +1119,12 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 		if (s->sep && !(w->T = malloc((s->cnx > NOISE_BLOCK ? s->cnx :
 		    NOISE_BLOCK) * s->my * sizeof *w->T)))
 			goto fail;
+		huge_pages(w->R, s->nR * sizeof *w->R);
+		if ((void *)w->C != (void *)w->R)
+			huge_pages(w->C, s->crows * s->ccols * sizeof *w->C);
+		if (w->T)
+			huge_pages(w->T, (s->cnx > NOISE_BLOCK ? s->cnx :
+			    NOISE_BLOCK) * s->my * sizeof *w->T);
 		if (fft_f_is_T(s))
 			w->f = w->T;
 	}
