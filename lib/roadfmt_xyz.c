@@ -77,6 +77,10 @@ lattice(double *v, size_t n, double *o, double *d, uint64_t *cnt,
 	{
 		double span = v[m - 1] - *o;
 		double k = round(span / gap);
+		if (!(k < RGRD_MAX_VALUES))   /* also keeps the cast defined */
+			return snprintf(msg, cap, "%.17g .. %.17g at spacing "
+			    "%.17g: more than 2^62 nodes", *o, v[m - 1], gap),
+			    -1;
 		*d = span / k;
 		*cnt = (uint64_t)k + 1;
 	}

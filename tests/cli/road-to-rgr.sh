@@ -65,6 +65,10 @@ printf 'x,y,z\n0,0,1\n1,0,abc\n' > nonnum.csv
 expect 1 '^road-to-rgr: nonnum.csv:3:3: column "z": expected a number, got "abc"$' "non-numeric CSV" $R nonnum.csv
 : > empty.csv
 expect 1 'empty input' "empty input" $R empty.csv
+# on a lattice of spacing 1 but 1e41 nodes wide (a fuzzer's find: the
+# node count overflowed its integer conversion)
+printf 'x,y,z\n0,0,1\n1,0,2\n0,1,nan\n1,1e41,3\n' > wide.csv
+expect 1 'more than 2\^62 nodes' "a lattice of 1e41 nodes refused" $R wide.csv
 head -c 5000 bb.rgrd > trunc.rgrd
 expect 1 'truncated in block' "truncated rgrd" $R -f xyz trunc.rgrd
 expect 1 'No such file' "missing input file" $R /nonexistent.crg
