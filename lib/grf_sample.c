@@ -1179,6 +1179,20 @@ spread(const grf_sampler *s, const double *f, size_t ix, double *dst)
 		memcpy(dst, f + ix * ny, ny * sizeof *dst);
 }
 
+/* Slice ix of the field as the ny floats of the rgrd slice. */
+static void
+to_slice(const grf_sampler *s, const double *f, size_t ix, float *dst)
+{
+	size_t iy, ny = s->g.ny;
+
+	if (s->dim == 1)
+		for (iy = 0; iy < ny; iy++)
+			dst[iy] = (float)f[ix];
+	else
+		for (iy = 0; iy < ny; iy++)
+			dst[iy] = (float)f[ix * ny + iy];
+}
+
 /* ---------------------------------------------------------------- */
 
 static double
@@ -1560,14 +1574,12 @@ job_run(void *arg)
 {
 	job *j = arg;
 	const grf_sampler *s = j->s;
-	size_t ix, iy, ny = s->g.ny;
+	size_t ix, ny = s->g.ny;
 
 	if ((j->rc = draw(s, j->w, j->seed, j->index, &j->e)))
 		return NULL;
 	for (ix = 0; ix < s->g.nx; ix++)
-		for (iy = 0; iy < ny; iy++)
-			j->w->buf[ix * ny + iy] = (float)(s->dim == 1 ?
-			    j->w->f[ix] : j->w->f[ix * ny + iy]);
+		to_slice(s, j->w->f, ix, j->w->buf + ix * ny);
 	return NULL;
 }
 
@@ -1575,7 +1587,7 @@ int
 grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
     size_t count, int threads, grf_slice_fn fn, void *ctx, rq_err *e)
 {
-	size_t k, t, ix, iy, ny = s->g.ny;
+	size_t k, t, ix, ny = s->g.ny;
 	int rc = RQ_OK;
 
 	if (threads < 1)
@@ -1598,25 +1610,20 @@ grf_sample_run(const grf_sampler *s, uint64_t seed, uint64_t index0,
 	if (threads == 1) {
 		ws *w;
 		float *slice = malloc(ny * sizeof *slice);
-		double *d = malloc(ny * sizeof *d);
-		if (!slice || !d || (rc = ws_new(s, 0, &w, e))) {
+		if (!slice || (rc = ws_new(s, 0, &w, e))) {
 			free(slice);
-			free(d);
 			return rc ? rc : oom(e);
 		}
 		for (k = 0; k < count && rc == RQ_OK; k++) {
 			if ((rc = draw(s, w, seed, index0 + k, e)))
 				break;
 			for (ix = 0; ix < s->g.nx && rc == RQ_OK; ix++) {
-				spread(s, w->f, ix, d);
-				for (iy = 0; iy < ny; iy++)
-					slice[iy] = (float)d[iy];
+				to_slice(s, w->f, ix, slice);
 				rc = fn(ctx, k, ix, slice, e);
 			}
 		}
 		ws_free(w);
 		free(slice);
-		free(d);
 		return rc;
 	}
 	{

@@ -57,6 +57,18 @@ for m in fft dense stream; do
 	$R -i 7 -f rgrd n10.$m.rgrd > r7b.rgrd
 	check "$m: realization 7 does not change when -n grows" cmp -s r7a.rgrd r7b.rgrd
 done
+# a road 100 correlation lengths long: the embedding is truncated at the
+# kernel's reach (embedding = n + reach along x), prior (the lattice is
+# the grid) and conditional (the data widen the lattice across y)
+L="-R 0/30/-0.5/0.5 -I 0.02/0.05"
+for p in --prior ""; do
+	$S -m se.grf $L $p -n 4 -s 5 -o long4.rgrd
+	: > long1.rgrd
+	for i in 0 1 2 3; do $S -m se.grf $L $p -n 1 --index $i -s 5 >> long1.rgrd; done
+	$S -m se.grf $L $p -n 4 -s 5 -j 2 -o longj.rgrd
+	check "long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s long4.rgrd long1.rgrd && cmp -s long4.rgrd longj.rgrd"
+done
+check "long road: embedding 1680 x 21 along x (1501 nodes + a reach of 129, FFTW-fast; not 3000)" sh -c "$R -f xyz long4.rgrd | grep -q '^# embedding = 1680 x 21\$'"
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
 
