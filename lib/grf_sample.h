@@ -33,6 +33,9 @@
  *           and its cross-track factor applied exactly by the symmetric
  *           square root of Ky (K = Kx (x) Ky, so C^1/2 = Cx^1/2 (x)
  *           Ky^1/2): half the noise and transform of a 2-D embedding.
+ *           An axis of n nodes is embedded in n + L nodes instead of
+ *           2 (n - 1) when the kernel's reach L (below 1e-16 sigma2
+ *           beyond it) makes that shorter: a long road costs half.
  *   stream  kernels Markov along x (ou in 1-D and 2-D, matern12/32/52 on
  *           profiles): slice by slice by their state-space recursions,
  *           conditioned by kriging (lib/grf_stream.h); memory a few
