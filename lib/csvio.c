@@ -546,9 +546,34 @@ csvio_fmt_double(char *buf, double v)
 		M = (bits & (((uint64_t)1 << 52) - 1)) | ((uint64_t)1 << 52);
 		if (E > 0) {    /* normal (not zero, not subnormal) */
 			E -= 1075;
-			for (P = 15; P <= 17; P++)
-				if ((ok = exact_digits(M, E, P, r, &X)) != 0)
-					break;
+			/* 16 digits first: when they do not read back, 15 cannot
+			 * either (the nearest 16-digit decimal is at least as close
+			 * as the nearest 15-digit one) unless the interval is
+			 * lopsided (M = 2^52); most doubles need 17 */
+			P = 16;
+			ok = exact_digits(M, E, 16, r, &X);
+			if (ok == 1) {
+				char r15[17];
+				int X15, ok15 = exact_digits(M, E, 15, r15, &X15);
+				if (ok15 == 1) {
+					P = 15;
+					memcpy(r, r15, 15);
+					X = X15;
+				} else if (ok15 < 0) {
+					ok = -1;        /* out of range: printf */
+				}
+			} else if (ok == 0) {
+				int ok15 = M == (uint64_t)1 << 52 ?
+				    exact_digits(M, E, 15, r, &X) : 0;
+				if (ok15 == 1) {
+					P = 15;
+					ok = 1;
+				} else if (ok15 < 0) {
+					ok = -1;
+				} else {
+					ok = exact_digits(M, E, P = 17, r, &X);
+				}
+			}
 		}
 		if (ok == 1)
 			return fmt_g(buf, neg, r, P, X);
