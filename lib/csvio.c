@@ -457,13 +457,13 @@ floor_log10_pow2(int k)
 	return (int)(t >= 0 ? t >> 18 : -((-t + (1L << 18) - 1) >> 18));
 }
 
-/* v = M 2^E (normal: 2^52 <= M < 2^53) to P <= 17 digits: d[0..P-1] and
- * the decimal exponent *X; 1 if it reads back as v, 0 if not, -1 if out
- * of the exact range. */
+/* v = M 2^E (normal: 2^52 <= M < 2^53) to P <= 17 digits: the P-digit
+ * integer *Dout and the decimal exponent *X; 1 if it reads back as v, 0
+ * if not, -1 if out of the exact range. */
 static int
-exact_digits(uint64_t M, int E, int P, char *d, int *X)
+exact_digits(uint64_t M, int E, int P, uint64_t *Dout, int *X)
 {
-	int X10 = floor_log10_pow2(E + 52), s, ep, en, sp, sn, i, up, ok;
+	int X10 = floor_log10_pow2(E + 52), s, ep, en, sp, sn, up, ok;
 	u128 A, B, C, q, r, dist, D;
 
 	for (;;) {
@@ -506,16 +506,21 @@ exact_digits(uint64_t M, int E, int P, char *d, int *X)
 		D = p10[P - 1];
 		X10++;
 	}
-	{
-		uint64_t d64 = (uint64_t)D;    /* < 10^17 */
-
-		for (i = P - 1; i >= 0; i--) {
-			d[i] = (char)('0' + (int)(d64 % 10));
-			d64 /= 10;
-		}
-	}
+	*Dout = (uint64_t)D;    /* < 10^17 */
 	*X = X10;
 	return ok;
+}
+
+/* The P decimal digits of D into d. */
+static void
+put_digits(char *d, uint64_t D, int P)
+{
+	int i;
+
+	for (i = P - 1; i >= 0; i--) {
+		d[i] = (char)('0' + (int)(D % 10));
+		D /= 10;
+	}
 }
 
 /* The shortest of %.15g, %.16g, %.17g that reads back as v, with one
@@ -537,7 +542,7 @@ csvio_fmt_double(char *buf, double v)
 	if (isinf(v))
 		return sprintf(buf, v > 0 ? "inf" : "-inf");
 	{
-		uint64_t bits, M;
+		uint64_t bits, M, D = 0;
 		int E, ok = -1;
 
 		memcpy(&bits, &v, sizeof bits);
@@ -551,32 +556,34 @@ csvio_fmt_double(char *buf, double v)
 			 * as the nearest 15-digit one) unless the interval is
 			 * lopsided (M = 2^52); most doubles need 17 */
 			P = 16;
-			ok = exact_digits(M, E, 16, r, &X);
+			ok = exact_digits(M, E, 16, &D, &X);
 			if (ok == 1) {
-				char r15[17];
-				int X15, ok15 = exact_digits(M, E, 15, r15, &X15);
+				uint64_t D15;
+				int X15, ok15 = exact_digits(M, E, 15, &D15, &X15);
 				if (ok15 == 1) {
 					P = 15;
-					memcpy(r, r15, 15);
+					D = D15;
 					X = X15;
 				} else if (ok15 < 0) {
 					ok = -1;        /* out of range: printf */
 				}
 			} else if (ok == 0) {
 				int ok15 = M == (uint64_t)1 << 52 ?
-				    exact_digits(M, E, 15, r, &X) : 0;
+				    exact_digits(M, E, 15, &D, &X) : 0;
 				if (ok15 == 1) {
 					P = 15;
 					ok = 1;
 				} else if (ok15 < 0) {
 					ok = -1;
 				} else {
-					ok = exact_digits(M, E, P = 17, r, &X);
+					ok = exact_digits(M, E, P = 17, &D, &X);
 				}
 			}
 		}
-		if (ok == 1)
+		if (ok == 1) {
+			put_digits(r, D, P);
 			return fmt_g(buf, neg, r, P, X);
+		}
 	}
 	snprintf(e, sizeof e, "%.16e", v);
 	neg = e[0] == '-';
