@@ -687,16 +687,20 @@ csvio_write_header(FILE *fp, const char *const *names, size_t n, rq_err *e)
 int
 csvio_write_row(FILE *fp, const double *v, size_t n, rq_err *e)
 {
-	char buf[40];
-	size_t i;
-	int k;
+	char buf[4096];     /* whole numbers of fields, one fwrite each */
+	size_t i, k = 0;
 
 	for (i = 0; i < n; i++) {
-		k = csvio_fmt_double(buf + 1, v[i]);
-		buf[0] = ',';
-		fwrite(i ? buf : buf + 1, 1, (size_t)k + (i ? 1 : 0), fp);
+		if (k > sizeof buf - 40) {
+			fwrite(buf, 1, k, fp);
+			k = 0;
+		}
+		if (i)
+			buf[k++] = ',';
+		k += (size_t)csvio_fmt_double(buf + k, v[i]);
 	}
-	fputc('\n', fp);
+	buf[k++] = '\n';
+	fwrite(buf, 1, k, fp);
 	if (ferror(fp))
 		return rq_err_sys(e, "write error");
 	return RQ_OK;
