@@ -413,7 +413,15 @@ fmt_g(char *buf, int neg, const char *d, int P, int X)
 			for (i = 1; i <= last; i++)
 				*o++ = d[i];
 		}
-		o += sprintf(o, "e%c%02d", X < 0 ? '-' : '+', X < 0 ? -X : X);
+		{
+			int ax = X < 0 ? -X : X;
+			*o++ = 'e';
+			*o++ = X < 0 ? '-' : '+';
+			if (ax >= 100)
+				*o++ = (char)('0' + ax / 100);
+			*o++ = (char)('0' + ax / 10 % 10);
+			*o++ = (char)('0' + ax % 10);
+		}
 	}
 	*o = '\0';
 	return (int)(o - buf);
