@@ -30,6 +30,13 @@
 
 enum { JM_PATTERN, JM_CSC, JM_DENSE };
 
+/* d->keep of an entry: not from a user element's block (0); from one
+ * that mbd_dae_prune_user may prune at the run's initial state; from a
+ * one-body element, kept whole.  The pruning is by value: a tire at rest
+ * on the flat extension of the road before the grid does not depend on
+ * its longitudinal position there, but does on the grid. */
+enum { KEEP_NONE, KEEP_PRUNE, KEEP_WHOLE };
+
 /* mbd_dae_prune_user: the second state is this relative distance from
  * the given one. */
 #define MBD_PRUNE_NEAR 1e-3
@@ -441,7 +448,6 @@ user_blocks(mbd_dae *d, double t, double cj, const double *y)
 	double Q0[6 * MBD_USER_MAXB], sd0[MBD_USER_MAXAUX], v6[6];
 	int j, a, c, i, k, rc = 0;
 
-	d->in_user = 1;
 	for (j = 0; j < s->nu; j++) {
 		const mbd_user *u = &s->us[j];
 		const mbd_bstate *st[MBD_USER_MAXB];
@@ -449,6 +455,10 @@ user_blocks(mbd_dae *d, double t, double cj, const double *y)
 		int nr = 6 * u->nbody;
 		if (u->probe)
 			continue;
+		/* a one-body element's block lies in its body's own diagonal
+		 * block and its aux states: kept whole (no fill to save);
+		 * others are pruned at the run's initial state */
+		d->in_user = u->nbody == 1 ? KEEP_WHOLE : KEEP_PRUNE;
 		for (a = 0; a < u->nbody; a++)
 			st[a] = &d->bs[u->body[a]];
 		if (mbd_user_eval(u, t, st, sa, Q0, sd0, NULL) != 0)
@@ -857,7 +867,7 @@ mbd_dae_prune_user(mbd_dae *d, double t, const double *y, const double *yp,
 			w[k] += fabs(v[k]);
 	}
 	for (k = 0; k < d->nnz; k++)
-		drop[k] = d->keep[k] && w[k] == 0;
+		drop[k] = d->keep[k] == KEEP_PRUNE && w[k] == 0;
 	compact(d, drop, map);
 	free(d->color);
 	d->color = NULL;
@@ -946,8 +956,8 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 			u++;
 		}
 		d->slot[i] = u - 1;
-		if (d->tkeep[i])
-			d->keep[u - 1] = 1;
+		if (d->tkeep[i] > d->keep[u - 1])
+			d->keep[u - 1] = d->tkeep[i];
 	}
 	d->nnz = u;
 	for (k = 0; k < d->n; k++)

@@ -279,11 +279,14 @@ int mbd_dae_jac_fd_csc(mbd_dae *d, double t, double cj, const double *y,
     long *nres);
 int mbd_dae_ncolors(const mbd_dae *d);
 
-/* Drops the entries of the user elements' blocks that are zero at the
- * state (t, y, yp) and at a state near it (the finite-difference blocks
- * are kept whole by mbd_dae_new, since a tire out of contact at its
- * random states has zero blocks; at the run's initial state the real
- * couplings show), and recolours the columns.  RQ_ENOMEM. */
+/* Drops the entries of the multi-body user elements' blocks that are
+ * zero at the state (t, y, yp) and at a state near it (the
+ * finite-difference blocks are kept whole by mbd_dae_new, since a tire
+ * out of contact at its random states has zero blocks; at the run's
+ * initial state the real couplings show), and recolours the columns.
+ * One-body elements keep their blocks whole: they fill nothing, and a
+ * coupling absent at the initial state (a tire on a road flat in x) may
+ * appear later.  RQ_ENOMEM. */
 int mbd_dae_prune_user(mbd_dae *d, double t, const double *y,
     const double *yp, rq_err *e);
 

@@ -344,6 +344,98 @@ test_jacobian(void)
 	mbd_system_free(s);
 }
 
+/* A one-body element that depends on the body's x only beyond x = 1 (a
+ * tire reaching the grid from the road's flat extension). */
+static int
+ramp_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
+    double *F, double *sdot, double *out)
+{
+	double u = b[0].r[0] - 1;
+
+	(void)ctx;
+	(void)t;
+	(void)out;
+	F[2] += u > 0 ? -50 * u * u : 0;
+	sdot[0] = -s[0] + (u > 0 ? u * u : 0);
+	return 0;
+}
+
+/* mbd_dae_prune_user at a state where the one-body element's coupling to
+ * x vanishes must not drop it: the Jacobian beyond x = 1 has it. */
+static void
+test_prune_one_body(void)
+{
+	static const char one[] =
+	    "[ground]\nmarker.o = 0 0 0\n"
+	    "[body a]\nmass = 1\ninertia = 0.1 0.1 0.1\n"
+	    "position = 0 0 0\nvelocity = 2 0 0\n";
+	const char *bodies[] = { "a" };
+	double s0 = 0, *q, *y, *yp, *F1, *F2, *J, worst = 0, mv;
+	mbd_system *s;
+	mbd_dae *d;
+	rq_err e;
+	long n, i, j;
+	int it;
+
+	if (mbd_model_parse(&s, one, strlen(one), "one.ini", NULL, &e) !=
+	    RQ_OK) {
+		OK(0, "%s", e.msg);
+		return;
+	}
+	mbd_system_add_user(s, "r", bodies, 1, 1, &s0, 0, NULL, ramp_fn, NULL,
+	    &e);
+	q = malloc(7 * sizeof *q);
+	v3_copy(q, s->body[0].r0);
+	memcpy(q + 3, s->body[0].p0, 4 * sizeof(double));
+	mbd_ic_assemble(s, 0, q, &it, &mv, &e);
+	if (!OK(mbd_dae_new(&d, s, &e) == RQ_OK, "DAE with a ramp element"))
+		return;
+	n = mbd_dae_size(d);
+	y = malloc((size_t)n * sizeof *y);
+	yp = malloc((size_t)n * sizeof *yp);
+	F1 = malloc((size_t)n * sizeof *F1);
+	F2 = malloc((size_t)n * sizeof *F2);
+	J = calloc((size_t)n * (size_t)n, sizeof *J);
+	mbd_ic_finish(s, 0, q, y, yp, &e);
+	OK(mbd_dae_prune_user(d, 0, y, yp, &e) == RQ_OK, "pruned at x = 0");
+	y[0] = 2;       /* beyond the ramp */
+	{
+		long nnz = mbd_dae_nnz(d), k;
+		const long *cp = mbd_dae_colptr(d), *ri = mbd_dae_rowind(d);
+		double *v = malloc((size_t)nnz * sizeof *v);
+		mbd_dae_jac_csc(d, 0, 10, y, yp, v);
+		for (j = 0; j < n; j++)
+			for (k = cp[j]; k < cp[j + 1]; k++)
+				J[j * n + ri[k]] = v[k];
+		free(v);
+	}
+	for (j = 0; j < n; j++) {
+		double h = 1e-6 * (1 + fabs(y[j])), sy = y[j], syp = yp[j];
+		y[j] = sy + h;
+		yp[j] = syp + 10 * h;
+		mbd_dae_residual(d, 0, y, yp, F1);
+		y[j] = sy - h;
+		yp[j] = syp - 10 * h;
+		mbd_dae_residual(d, 0, y, yp, F2);
+		y[j] = sy;
+		yp[j] = syp;
+		for (i = 0; i < n; i++)
+			worst = fmax(worst, fabs((F1[i] - F2[i]) / (2 * h) -
+			    J[j * n + i]) / (1 + fabs(J[j * n + i])));
+	}
+	OK(worst < 1e-5, "a one-body element's coupling absent at the initial "
+	    "state is kept: sparse Jacobian = central differences at x = 2 "
+	    "(worst relative %.2g)", worst);
+	free(q);
+	free(y);
+	free(yp);
+	free(F1);
+	free(F2);
+	free(J);
+	mbd_dae_free(d);
+	mbd_system_free(s);
+}
+
 static void
 test_errors(void)
 {
@@ -371,6 +463,7 @@ main(void)
 	test_spring();
 	test_integrate();
 	test_jacobian();
+	test_prune_one_body();
 	test_errors();
 	return tap_done();
 }
