@@ -35,7 +35,7 @@ struct mbd_sim {
 	long n;
 	SUNContext ctx;
 	void *ida;
-	N_Vector y, yp, id, wy, wyp, ewt;
+	N_Vector y, yp, id, wy, wyp;
 	SUNMatrix A;
 	SUNLinearSolver LS;
 	size_t *idx, nch;
@@ -128,19 +128,16 @@ jac_fn(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
 	(void)t2;
 	(void)t3;
 	if (sim->o.jacobian == MBD_JAC_FD) {
-		/* increments as IDA's own difference quotients choose them */
+		/* increments sqrt(eps) max(1, |y|, |h y'|): IDA's own rule
+		 * also takes 1/ewt = rtol |y| + atol as a floor, which at a
+		 * settle's rtol 1e-3 moved a chassis 15 m down the road by 15 mm,
+		 * far outside the linear range of 7e7 N/m bushings (the vehicle's
+		 * first set-up failed) */
 		double h = 0, srur = sqrt(DBL_EPSILON);
-		const double *ew;
-		if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS ||
-		    IDAGetErrWeights(sim->ida, sim->ewt) != IDA_SUCCESS)
+		if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS)
 			return -1;
-		ew = N_VGetArrayPointer(sim->ewt);
 		for (j = 0; j < n; j++) {
-			double inc = srur * fmax(fabs(y[j]), fabs(h * ypd[j]));
-			if (ew[j] > 0)
-				inc = fmax(inc, 1 / ew[j]);
-			if (!(inc > 0))
-				inc = srur;
+			double inc = srur * fmax(1, fmax(fabs(y[j]), fabs(h * ypd[j])));
 			if (h * ypd[j] < 0)
 				inc = -inc;
 			sim->inc[j] = (y[j] + inc) - y[j];
@@ -288,9 +285,7 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	sim->id = N_VNew_Serial(sim->n, sim->ctx);
 	sim->wy = N_VNew_Serial(sim->n, sim->ctx);
 	sim->wyp = N_VNew_Serial(sim->n, sim->ctx);
-	sim->ewt = N_VNew_Serial(sim->n, sim->ctx);
-	if (!sim->y || !sim->yp || !sim->id || !sim->wy || !sim->wyp ||
-	    !sim->ewt) {
+	if (!sim->y || !sim->yp || !sim->id || !sim->wy || !sim->wyp) {
 		rc = rq_err_set(e, RQ_ENOMEM, "SUNDIALS: N_VNew_Serial failed");
 		goto fail;
 	}
@@ -392,7 +387,6 @@ mbd_sim_free(mbd_sim *sim)
 	N_VDestroy(sim->id);
 	N_VDestroy(sim->wy);
 	N_VDestroy(sim->wyp);
-	N_VDestroy(sim->ewt);
 	if (sim->ctx)
 		SUNContext_Free(&sim->ctx);
 	mbd_dae_free(sim->d);

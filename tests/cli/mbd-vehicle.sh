@@ -13,7 +13,8 @@
 #     the cleat's; the peak load lies in a band around the quasi-static
 #     estimate; the response does not depend on the output step;
 #   - convergence: halving the tolerances changes the LCA bushing loads
-#     by < 1 % RMS, a 100x tighter run by < 1 %;
+#     by < 1 % RMS, a 100x tighter run by < 1 %; the coloured FD Jacobian
+#     gives the analytic one's loads;
 #   - failure paths: bad keys (file:line:key), bad --set, bad usage, a bad
 #     road, no partial -o file.
 . "$RQ_TOP/tests/cli/lib.sh"
@@ -225,6 +226,18 @@ print('%.3g' % max(rms(a[k] - b[k]) / rms(b[k]) for k in a if k != 't'))")
 	check "convergence: tolerances / $tol change the LCA bushing loads by $r RMS (< 1 %)" \
 	    py "exit(0 if $r < 0.01 else 1)"
 done
+
+# --- the coloured finite-difference Jacobian on the vehicle -------------------
+mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 --set run.settle=0.5 \
+    -c '*_lca_*_fz' -o jac-an.csv
+check "the coloured FD Jacobian runs the vehicle" \
+    mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 --set run.settle=0.5 \
+    --jacobian fd -c '*_lca_*_fz' -o jac-fd.csv
+r=$(py "
+a = rd('jac-an.csv'); b = rd('jac-fd.csv')
+print('%.3g' % max(rms(a[k] - b[k]) / rms(a[k]) for k in a if k != 't'))")
+check "FD and analytic Jacobians give the same LCA loads within 1 % RMS ($r)" \
+    py "exit(0 if $r < 0.01 else 1)"
 
 # --- metadata, determinism ----------------------------------------------------
 check "metadata: total_mass, the vehicle digest, solver statistics" sh -c \
