@@ -35,8 +35,8 @@
 #define JITTER0 1e-12
 #define JITTER_MAX 1e-6
 /* A datum is on the lattice when it is within this fraction of a cell
- * of a node (coordinates written by csvio are exact; the slack covers
- * x0 + i dx arithmetic). */
+ * (of the refined lattice, when refined) of a node (coordinates written
+ * by csvio are exact; the slack covers x0 + i dx arithmetic). */
 #define LATTICE_SNAP 1e-6
 /* Eigenvalues of the embedding above -EMBED_ROUNDOFF times the largest
  * are FFT round-off of a spectrum that is zero in exact arithmetic (the
@@ -120,6 +120,10 @@ struct grf_sampler {
 	/* fft */
 	size_t cnx, cny;      /* computational lattice (grid and data) */
 	size_t ox, oy;        /* the grid's first node in it */
+	size_t rx, ry;        /* its refinement: grid node (ix, iy) is
+	                       * lattice node (ox + ix rx, oy + iy ry) */
+	double ldx, ldy;      /* its spacing: dx / rx, dy / ry */
+	char rstr[48];        /* "rx x ry", or "rx" on a profile */
 	size_t mx, my, mh;    /* padded grid; mh = my/2 + 1 */
 	size_t hx;            /* mx/2 + 1 */
 	double *sq;           /* sqrt(lambda)/M on hx x mh (even symmetry) */
@@ -370,36 +374,104 @@ fft_size(size_t want)
 	}
 }
 
-/* Places the data on the lattice of the grid: 0 and s->cnx .. filled,
- * or 1 when a datum is off the lattice (why into msg). */
+/* Coordinate d (0 x, 1 y) of datum i is on the grid lattice refined r
+ * times: r (x - x0) / h within LATTICE_SNAP of an integer (h the grid
+ * spacing; r = 1 is the grid lattice). */
+static int
+refine_fits(const grf_sampler *s, int d, size_t i, size_t r)
+{
+	double x0 = d ? s->g.y0 : s->g.x0, h = d ? s->g.dy : s->g.dx;
+	double p = (s->xd[i * s->dim + d] - x0) / h * (double)r;
+
+	return fabs(p - nearbyint(p)) <= LATTICE_SNAP && fabs(p) <= 1e15;
+}
+
+/* The smallest refinement r <= GRF_REFINE_MAX of axis d that fits
+ * data lo .. hi - 1, or 0 if none does. */
+static size_t
+refine_axis(const grf_sampler *s, int d, size_t lo, size_t hi)
+{
+	size_t r, i;
+
+	for (r = 1; r <= GRF_REFINE_MAX; r++) {
+		for (i = lo; i < hi && refine_fits(s, d, i, r); i++)
+			;
+		if (i == hi)
+			return r;
+	}
+	return 0;
+}
+
+/* Why axis d of the data fits no refinement up to GRF_REFINE_MAX: the
+ * first datum that fits none itself, or two that need different ones
+ * (the one needing the most, and the first that does not fit that). */
+static void
+refine_why(const grf_sampler *s, int d, char *msg, size_t msglen)
+{
+	const char *v = d ? "y" : "x", *o = d ? "y0 + j dy" : "x0 + i dx";
+	size_t i, i1 = 0, r1 = 0, r;
+
+	for (i = 0; i < s->n; i++) {
+		if ((r = refine_axis(s, d, i, i + 1)) == 0) {
+			snprintf(msg, msglen, "datum %zu (%s = %.10g) is not on "
+			    "the grid lattice %s, nor on it refined up to %d "
+			    "times", i + 1, v, s->xd[i * s->dim + d], o,
+			    GRF_REFINE_MAX);
+			return;
+		}
+		if (r > r1) {
+			r1 = r;
+			i1 = i;
+		}
+	}
+	for (i = 0; i < s->n && refine_fits(s, d, i, r1); i++)
+		;
+	if (i == s->n)   /* cannot happen: then r1 would fit them all */
+		i = i1;
+	snprintf(msg, msglen, "the data's %s are on the grid lattice %s "
+	    "refined by factors with no common one up to %d (datum %zu by "
+	    "%zu, datum %zu by %zu)", v, o, GRF_REFINE_MAX, i1 + 1, r1, i + 1,
+	    refine_axis(s, d, i, i + 1));
+}
+
+/* Places the data on the lattice of the grid refined by the smallest
+ * factors that fit them (s->rx, s->ry): 0 and s->cnx .. filled, or 1
+ * when no refinement up to GRF_REFINE_MAX fits (why into msg). */
 static int
 lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
 {
-	long ilo = 0, ihi = (long)s->g.nx - 1, jlo = 0, jhi = 0;
-	size_t i;
+	long ilo = 0, ihi, jlo = 0, jhi = 0;
+	size_t i, bny;
 
+	s->rx = refine_axis(s, 0, 0, s->n);
+	s->ry = s->dim == 2 ? refine_axis(s, 1, 0, s->n) : 1;
+	if (s->rx == 0 || s->ry == 0) {
+		refine_why(s, s->rx == 0 ? 0 : 1, msg, msglen);
+		return 1;
+	}
+	/* the refined counters of the grid's box (grf_sample.h) */
+	bny = s->dim == 2 ? (s->g.ny - 1) * s->ry + 1 : 1;
+	if (((double)(s->g.nx - 1) * (double)s->rx + 1) * (double)bny >=
+	    (double)GRF_NOISE_EXTRA) {
+		snprintf(msg, msglen, "the grid lattice refined %zu x %zu for "
+		    "the data has more than 2^48 nodes", s->rx, s->ry);
+		return 1;
+	}
 	if (s->dim == 2)
-		jhi = (long)s->g.ny - 1;
+		snprintf(s->rstr, sizeof s->rstr, "%zu x %zu", s->rx, s->ry);
+	else
+		snprintf(s->rstr, sizeof s->rstr, "%zu", s->rx);
+	s->ldx = s->g.dx / (double)s->rx;
+	s->ldy = s->g.dy / (double)s->ry;
+	ihi = (long)((s->g.nx - 1) * s->rx);
+	if (s->dim == 2)
+		jhi = (long)((s->g.ny - 1) * s->ry);
 	for (i = 0; i < s->n; i++) {
 		const double *x = s->xd + i * s->dim;
-		double p = (x[0] - s->g.x0) / s->g.dx, q = 0;
-		if (fabs(p - nearbyint(p)) > LATTICE_SNAP || fabs(p) > 1e15) {
-			snprintf(msg, msglen, "datum %zu (x = %.10g) is not on the "
-			    "grid lattice x0 + i dx", i + 1, x[0]);
-			return 1;
-		}
-		di[i] = (long)nearbyint(p);
-		if (s->dim == 2) {
-			q = (x[1] - s->g.y0) / s->g.dy;
-			if (fabs(q - nearbyint(q)) > LATTICE_SNAP ||
-			    fabs(q) > 1e15) {
-				snprintf(msg, msglen, "datum %zu (y = %.10g) is not "
-				    "on the grid lattice y0 + j dy", i + 1, x[1]);
-				return 1;
-			}
-			dj[i] = (long)nearbyint(q);
-		} else
-			dj[i] = 0;
+		di[i] = (long)nearbyint((x[0] - s->g.x0) / s->g.dx *
+		    (double)s->rx);
+		dj[i] = s->dim == 2 ? (long)nearbyint((x[1] - s->g.y0) /
+		    s->g.dy * (double)s->ry) : 0;
 		if (di[i] < ilo)
 			ilo = di[i];
 		if (di[i] > ihi)
@@ -425,8 +497,8 @@ lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
 static int
 fft_f_is_T(const grf_sampler *s)
 {
-	return s->sep && s->ox == 0 && s->oy == 0 && s->cnx == s->g.nx &&
-	    s->cny == s->g.ny;
+	return s->sep && s->rx == 1 && s->ry == 1 && s->ox == 0 &&
+	    s->oy == 0 && s->cnx == s->g.nx && s->cny == s->g.ny;
 }
 
 /* Bytes of the fft plan for an mx x my padding (sep: my = cny, the
@@ -454,7 +526,8 @@ fft_mem(const grf_sampler *s, size_t mx, size_t my)
 	return 2 * spec * 8 + (double)s->n * (double)s->n * 8 + T * wsb;
 }
 
-/* The eigenvalues of the embedding on mx x my (even or 1): c on the
+/* The eigenvalues of the embedding on mx x my (even or 1) of the
+ * computational lattice (spacing ldx, ldy): c on the
  * half grid hx x hy, then a DCT-I per dimension of size > 1, which is
  * the DFT of the even extension (FFTW REDFT00).  Fills s->sq with
  * lambda (not yet rooted); returns the minimum / maximum ratio, the
@@ -484,10 +557,10 @@ embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
 		}
 		for (j = 0; j < hy; j++)
 			fy[j] = s->dim == 2 ? grf_kernel_factor(&s->k, 1,
-			    (double)j * s->g.dy, NULL) : 1;
+			    (double)j * s->ldy, NULL) : 1;
 		for (i = 0; i < hx; i++) {
 			double fx = s->k.sigma2 * grf_kernel_factor(&s->k, 0,
-			    (double)i * s->g.dx, NULL);
+			    (double)i * s->ldx, NULL);
 			for (j = 0; j < hy; j++)
 				c[i * hy + j] = fx * fy[j];
 		}
@@ -496,9 +569,9 @@ embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
 		double x0[GRF_MAX_DIM] = { 0 }, x[GRF_MAX_DIM] = { 0 };
 		for (i = 0; i < hx; i++)
 			for (j = 0; j < hy; j++) {
-				x[0] = (double)i * s->g.dx;
+				x[0] = (double)i * s->ldx;
 				if (s->dim == 2)
-					x[1] = (double)j * s->g.dy;
+					x[1] = (double)j * s->ldy;
 				c[i * hy + j] = grf_kernel_eval(&s->k, x, x0,
 				    NULL);
 			}
@@ -558,7 +631,7 @@ setup_cross(grf_sampler *s, rq_err *e)
 		return oom(e);
 	}
 	for (i = 0; i < n; i++)
-		s->ky[i] = grf_kernel_factor(&s->k, 1, (double)i * s->g.dy, NULL);
+		s->ky[i] = grf_kernel_factor(&s->k, 1, (double)i * s->ldy, NULL);
 	for (j = 0; j < n; j++)
 		for (i = 0; i < n; i++)
 			Q[i + j * n] = s->ky[i > j ? i - j : j - i];
@@ -589,7 +662,7 @@ setup_cross(grf_sampler *s, rq_err *e)
 static size_t
 kernel_reach(const grf_sampler *s, int d, size_t nmax)
 {
-	double step = d == 0 ? s->g.dx : s->g.dy, x0[GRF_MAX_DIM] = { 0 };
+	double step = d == 0 ? s->ldx : s->ldy, x0[GRF_MAX_DIM] = { 0 };
 	double x[GRF_MAX_DIM] = { 0 }, k;
 	int sep = grf_kernel_separable(s->k.kind);
 	size_t L;
@@ -646,11 +719,16 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 			my = s->cny;
 		if (s->o.max_mem > 0 && fft_mem(s, mx, my) > s->o.max_mem) {
 			if (step == 0) {
+				char ref[96] = "";
+				if (s->rx > 1 || s->ry > 1)
+					snprintf(ref, sizeof ref, " (the lattice "
+					    "refined %s for the data)",
+					    s->rstr);
 				s->mem = fft_mem(s, mx, my);
 				return rq_err_set(e, RQ_ENOMEM, "fft: the padded "
-				    "grid %zu x %zu needs about %.0f MiB, more "
+				    "grid %zu x %zu%s needs about %.0f MiB, more "
 				    "than the limit of %.0f MiB (--max-mem)", mx,
-				    my, s->mem / MIB, s->o.max_mem / MIB);
+				    my, ref, s->mem / MIB, s->o.max_mem / MIB);
 			}
 			s->mem_bound = 1;
 			break;  /* cannot grow further: judge the last one */
@@ -787,25 +865,43 @@ fft_scale(const grf_sampler *s, fftw_complex *C, int power)
 	}
 }
 
-/* The white noise of realization (seed, index) on the padded grid: grid
- * node `node` takes normal `node`, every other padded node p normal
+/* The white noise of realization (seed, index) on row ix of the padded
+ * lattice (grf_sample.h): grid node `node` takes normal `node`, a node
+ * of the grid's box on a refined lattice that is not a grid node
+ * GRF_NOISE_REFINE + its place in the box, every other padded node p
  * GRF_NOISE_PAD + p. */
 static void
 noise_row(const grf_sampler *s, size_t ix, double *row, uint64_t seed,
     uint64_t index)
 {
 	size_t my = s->my, nx = s->g.nx, ny = s->dim == 2 ? s->g.ny : 1;
-	uint64_t p0 = GRF_NOISE_PAD + (uint64_t)ix * my;
+	size_t rx = s->rx, ry = s->ry, bny = (ny - 1) * ry + 1, lx, iy;
+	uint64_t p0 = GRF_NOISE_PAD + (uint64_t)ix * my, q0;
+	double *b = row + s->oy;
 
-	if (ix < s->ox || ix >= s->ox + nx) {
+	if (ix < s->ox || ix > s->ox + (nx - 1) * rx) {
 		rng_normal_fill(seed, index, p0, my, row);
 		return;
 	}
 	rng_normal_fill(seed, index, p0, s->oy, row);
-	rng_normal_fill(seed, index, (uint64_t)(ix - s->ox) * ny, ny,
-	    row + s->oy);
-	rng_normal_fill(seed, index, p0 + s->oy + ny, my - s->oy - ny,
-	    row + s->oy + ny);
+	rng_normal_fill(seed, index, p0 + s->oy + bny, my - s->oy - bny,
+	    b + bny);
+	lx = ix - s->ox;
+	q0 = GRF_NOISE_REFINE + (uint64_t)lx * bny;
+	if (lx % rx) {           /* a refined row between grid slices */
+		rng_normal_fill(seed, index, q0, bny, b);
+		return;
+	}
+	rng_normal_fill(seed, index, (uint64_t)(lx / rx) * ny, ny, b);
+	if (ry == 1)
+		return;
+	/* the grid nodes to every ry-th place (backwards, so in place),
+	 * the refined nodes between them */
+	for (iy = ny - 1; iy > 0; iy--)
+		b[iy * ry] = b[iy];
+	for (iy = 0; iy + 1 < ny; iy++)
+		rng_normal_fill(seed, index, q0 + iy * ry + 1, ry - 1,
+		    b + iy * ry + 1);
 }
 
 /* Rows of noise per block when scattered into the column layout. */
@@ -834,7 +930,8 @@ fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
 		noise_row(s, ix, R + ix * my, seed, index);
 }
 
-/* f += the grid part of a lattice array A: in the column layout (cols:
+/* f += the grid part (every rx-th, ry-th node from ox, oy) of a
+ * lattice array A: in the column layout (cols:
  * A[iy ld + ix], the padded R of a separable embedding, ld = s->ldr) or
  * the row layout (A[ix ld + iy]: the 2-D padded R, ld = my, and the
  * separable lattice field T, ld = cny). */
@@ -846,17 +943,18 @@ fft_gather(const grf_sampler *s, const double *A, int cols, size_t ld,
 
 	if (cols) {
 		for (iy = 0; iy < ny; iy++) {
-			const double *col = A + (iy + s->oy) * ld + s->ox;
+			const double *col = A + (iy * s->ry + s->oy) * ld +
+			    s->ox;
 			for (ix = 0; ix < s->g.nx; ix++)
-				f[ix * ny + iy] += col[ix];
+				f[ix * ny + iy] += col[ix * s->rx];
 		}
 		return;
 	}
 	for (ix = 0; ix < s->g.nx; ix++) {
-		const double *row = A + (ix + s->ox) * ld + s->oy;
+		const double *row = A + (ix * s->rx + s->ox) * ld + s->oy;
 		double *out = f + ix * ny;
 		for (iy = 0; iy < ny; iy++)
-			out[iy] += row[iy];
+			out[iy] += row[iy * s->ry];
 	}
 }
 
@@ -1332,9 +1430,14 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    kname, s->mx, s->my, s->lam_min, s->clipped,
 			    s->mem_bound ? "; the padding was limited by "
 			    "--max-mem" : "");
-		else if (rc == RQ_OK)
+		else if (rc == RQ_OK && s->rx == 1 && s->ry == 1)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
 			    "circulant embedding %zu x %zu%s", s->mx, s->my,
+			    s->clipped > 0 ? ", clipped" : "");
+		else if (rc == RQ_OK)
+			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
+			    "data on the lattice refined %s, circulant embedding "
+			    "%zu x %zu%s", s->rstr, s->mx, s->my,
 			    s->clipped > 0 ? ", clipped" : "");
 		break;
 	default: /* auto */
@@ -1359,12 +1462,17 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		s->method = GRF_METHOD_FFT;
 		rc = setup_fft(s, di, dj, e);
 		if (rc == RQ_OK) {
+			char on[96] = "";
+			if (s->rx > 1 || s->ry > 1)
+				snprintf(on, sizeof on, " with the data on the "
+				    "lattice refined %s", s->rstr);
+			else if (s->n)
+				snprintf(on, sizeof on, " with the data on the "
+				    "grid lattice");
 			snprintf(s->reason, sizeof s->reason, "fft: stationary "
 			    "%s kernel%s, circulant embedding %zu x %zu "
-			    "non-negative definite%s", kname, s->n ?
-			    " with the data on the grid lattice" : "", s->mx,
-			    s->my, s->clipped > 0 ? " after clipping (--approx)"
-			    : "");
+			    "non-negative definite%s", kname, on, s->mx, s->my,
+			    s->clipped > 0 ? " after clipping (--approx)" : "");
 		} else if (rc == 1) {
 			snprintf(why, sizeof why, "dense: the circulant embedding "
 			    "of the %s kernel is indefinite even padded to %zu x "
@@ -1448,6 +1556,10 @@ grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e)
 	if (s->method == GRF_METHOD_FFT) {
 		if ((rc = kv_setf(meta, e, "embedding", "%zu x %zu", s->mx,
 		    s->my)))
+			return rc;
+		/* only when refined: an on-lattice plan's metadata as before */
+		if ((s->rx > 1 || s->ry > 1) && (rc = kv_set(meta,
+		    "lattice_refinement", s->rstr, e)))
 			return rc;
 		if (s->clipped > 0 && (rc = kv_setf(meta, e,
 		    "embedding_clipped_mass", "%.6g", s->clipped)))

@@ -26,9 +26,13 @@
  *           the residual (Matheron's rule; Hoffman & Ribak, ApJ 380,
  *           1991): f = f_u + K_GD (K_DD + nugget I)^-1 (y - m_D - f_u,D -
  *           eps), with f_u drawn jointly at the grid and the data, which
- *           must lie on the grid lattice; K_GD times a vector is an FFT
+ *           must lie on the grid lattice or on it refined by factors rx,
+ *           ry <= GRF_REFINE_MAX (x0 + i dx/rx, y0 + j dy/ry; the
+ *           smallest that fit are used, and the grid is every rx-th,
+ *           ry-th node of that computational lattice: still one exact
+ *           draw of the stationary field); K_GD times a vector is an FFT
  *           convolution with the same embedding, so a realization costs
- *           four FFTs of the padded grid plus O(n^2).  A separable kernel
+ *           four FFTs of the padded lattice plus O(n^2).  A separable kernel
  *           (se, ou) on up to 512 lateral nodes is embedded along x only
  *           and its cross-track factor applied exactly by the symmetric
  *           square root of Ky (K = Kx (x) Ky, so C^1/2 = Cx^1/2 (x)
@@ -44,9 +48,16 @@
  * Common random numbers: the white noise at grid node `node` of
  * realization `index` is rng_normal_at(seed, index, node) for every
  * method; other noise (padding of the embedding, the data's fresh
- * measurement noise, with_noise) comes from the counters at and above
- * GRF_NOISE_EXTRA, so an SE and an OU ensemble of one seed share their
- * noise run by run, and a realization depends only on (seed, index).
+ * measurement noise, with_noise, the nodes of a refined lattice between
+ * the grid's) comes from the counters at and above GRF_NOISE_EXTRA:
+ * padded node p (outside the grid's box on the lattice) GRF_NOISE_PAD +
+ * p, datum i GRF_NOISE_DATA + i, with_noise at grid node `node`
+ * GRF_NOISE_NUGGET + node, and node (a, b) of the grid's box on a
+ * refined lattice (a <= (nx - 1) rx, b <= (ny - 1) ry; grid node (ix,
+ * iy) is (ix rx, iy ry)) that is not a grid node GRF_NOISE_REFINE + a
+ * ((ny - 1) ry + 1) + b.  So an SE and an OU ensemble of one seed share
+ * their noise run by run, and a realization depends only on (seed,
+ * index).
  */
 #ifndef RQ_GRF_SAMPLE_H
 #define RQ_GRF_SAMPLE_H
@@ -63,6 +74,12 @@
 #define GRF_NOISE_PAD GRF_NOISE_EXTRA                /* + padded node */
 #define GRF_NOISE_DATA ((uint64_t)2 << 48)           /* + data point */
 #define GRF_NOISE_NUGGET ((uint64_t)3 << 48)         /* + grid node */
+#define GRF_NOISE_REFINE ((uint64_t)4 << 48)         /* + refined node */
+
+/* fft: the largest refinement of the grid lattice along an axis that
+ * brings the data onto the computational lattice (a refined lattice of
+ * r^2 times the nodes in 2-D is still cheaper than the dense method). */
+#define GRF_REFINE_MAX 16
 
 /* Largest grid (field nodes) the dense method takes: its covariance is
  * N^2 doubles (288 MB here) and its factorisation N^3/3 flops. */
@@ -100,7 +117,8 @@ typedef struct grf_sampler grf_sampler;
 
 /* Plans sampling model m (which must outlive the sampler) on grid g:
  * picks the method (auto: stream for kernels Markov along x; else fft
- * for stationary kernels when the data lie on the grid lattice and the
+ * for stationary kernels when the data lie on the grid lattice, or on
+ * it refined up to GRF_REFINE_MAX times along each axis, and the
  * embedding is non-negative definite; else dense within
  * GRF_DENSE_MAX_NODES), estimates its memory and refuses
  * (RQ_ENOMEM, with the estimate) what exceeds o->max_mem, factors K_DD
@@ -118,8 +136,8 @@ const char *grf_sampler_reason(const grf_sampler *s);
  * the sampler plus one workspace). */
 double grf_sampler_mem(const grf_sampler *s);
 /* Adds the plan's provenance to meta: method, method_reason, and for fft
- * the embedding size and any clipped eigenvalue mass, for dense the
- * jitter. */
+ * the embedding size, the lattice refinement (when not 1) and any
+ * clipped eigenvalue mass, for dense the jitter. */
 int grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e);
 
 /* Posterior mean of z (prior: m) at every grid node, nx ny doubles in

@@ -13,6 +13,11 @@
  *     realization k independent of how many are drawn;
  *   - the embedding truncated at the kernel's reach on long domains
  *     (size, moments, the kriging mean);
+ *   - data off the grid lattice but on it refined (half cells in x,
+ *     thirds in y, both; separable, 2-D and profile embeddings): the
+ *     mean against the dense reference, the MC moments, the output
+ *     grid's noise unchanged, determinism; data beyond the refinement
+ *     limit (dense under auto, fft refused);
  *   - the embedding's failure and --approx, nonstationary kernels, the
  *     memory refusal.
  */
@@ -688,6 +693,229 @@ test_truncated(void)
 		}
 }
 
+/* Data off the grid lattice on it refined: a 2-D model on the 0.25
+ * grid of model_se2 (x0 = 0, y0 = -0.5) with its 7 data moved by half
+ * a cell in x (rx = 2) and/or to thirds of a cell in y (ry = 3), one
+ * of them outside the grid; or the 1-D profile's data at thirds of its
+ * 0.2 cells (rx = 3). */
+static void
+model_refined(grf_model *m, grf_kind kind, grf_grid *g, int rx, int ry)
+{
+	int i;
+
+	if (ry == 0) {      /* profile */
+		model_1d(m, kind, g, 0);
+		for (i = 0; i < 6; i++)
+			m->data.x[i] += 0.2 * (double)(i % 3) / rx;
+		m->data.x[5] = 4.2 + 0.2 / rx;  /* beyond x1 = 3.8 */
+		return;
+	}
+	model_se2(m, kind, g);
+	for (i = 0; i < 7; i++) {
+		if (rx > 1 && i % 2 == 0)
+			m->data.x[2 * i] += 0.25 / rx;
+		if (ry > 1 && i % 3 != 1)
+			m->data.x[2 * i + 1] += 0.25 * (double)(1 + i % 2) / ry;
+	}
+	m->data.x[2 * 6] = -0.25 - 0.25 / rx;  /* outside the grid */
+}
+
+static int
+has_refinement(const grf_sampler *s, const char *want)
+{
+	char buf[64];
+
+	snprintf(buf, sizeof buf, "refined %s,", want);
+	return grf_sampler_method(s) == GRF_METHOD_FFT &&
+	    strstr(grf_sampler_reason(s), buf) != NULL;
+}
+
+static void
+test_refined(void)
+{
+	/* auto: the method auto picks (ou and profiles: stream) */
+	static const struct { const char *what; grf_kind kind; int rx, ry;
+		const char *r; grf_method meth; } c[] = {
+		{ "2-D se (separable), half cells in x", GRF_SE, 2, 1, "2 x 1",
+		    GRF_METHOD_AUTO },
+		{ "2-D se (separable), thirds in y", GRF_SE, 1, 3, "1 x 3",
+		    GRF_METHOD_AUTO },
+		{ "2-D matern32 (2-D embedding), half cells in x, thirds in y",
+		    GRF_M32, 2, 3, "2 x 3", GRF_METHOD_AUTO },
+		{ "2-D ou (separable), half cells in x, thirds in y", GRF_OU,
+		    2, 3, "2 x 3", GRF_METHOD_FFT },
+		{ "1-D matern32, thirds of a cell", GRF_M32, 3, 0, "3",
+		    GRF_METHOD_FFT },
+	};
+	size_t k;
+
+	for (k = 0; k < sizeof c / sizeof c[0]; k++) {
+		grf_model m;
+		grf_grid g;
+		grf_sampler *s;
+		kv_list meta = { 0 };
+		rq_err e;
+		char what[128];
+
+		model_refined(&m, c[k].kind, &g, c[k].rx, c[k].ry);
+		if (c[k].ry)
+			g.nx = 5;   /* 20 nodes for the MC */
+		snprintf(what, sizeof what, "fft %s", c[k].what);
+		if (new_sampler(&s, &m, &g, c[k].meth, 0, 1) == RQ_OK) {
+			OK(has_refinement(s, c[k].r), "%s: %s is fft on the "
+			    "lattice refined %s (%s)", what,
+			    grf_method_name(c[k].meth), c[k].r,
+			    grf_sampler_reason(s));
+			grf_sampler_meta(s, &meta, &e);
+			OK(kv_get(&meta, "lattice_refinement") && strcmp(kv_get(
+			    &meta, "lattice_refinement"), c[k].r) == 0,
+			    "%s: metadata lattice_refinement = %s", what,
+			    kv_get(&meta, "lattice_refinement"));
+			kv_free(&meta);
+			grf_sampler_free(s);
+		} else
+			OK(0, "%s: set-up", what);
+		test_mean_reference(what, &m, &g, GRF_METHOD_FFT);
+		test_mc(what, &m, &g, GRF_METHOD_FFT, 0);
+		grf_model_free(&m);
+	}
+}
+
+/* The output grid's noise on a refined lattice is still the grid
+ * node's rng_normal_at(seed, index, node): a nearly white field (ell
+ * 1e-4 cells) conditioned on data half a cell off the grid, whose
+ * kriging correction at the grid nodes is nil, is 2 w_node + mean. */
+static void
+test_refined_crn(void)
+{
+	grf_model m;
+	static const double ell[2] = { 1e-4, 1e-4 };
+	double x[4] = { 0.5, 1.0 / 3, 3.5, 2 + 2.0 / 3 }, y[2] = { 1, -1 };
+	grf_grid g = { 0, 0, 1, 1, 6, 5 };
+	double z[30], err = 0;
+	grf_sampler *s;
+	rq_err e;
+	size_t i;
+
+	model_init(&m, GRF_SE, 2, 4.0, ell, 1e-3);
+	model_data(&m, 2, x, y);
+	if (new_sampler(&s, &m, &g, GRF_METHOD_FFT, 0, 1)) {
+		OK(0, "refined crn: set-up");
+		return;
+	}
+	OK(has_refinement(s, "2 x 3"), "refined crn: %s",
+	    grf_sampler_reason(s));
+	grf_sample_one(s, 5, 7, z, &e);
+	for (i = 0; i < 30; i++)
+		err = fmax(err, fabs(z[i] - 2 * rng_normal_at(5, 7, i)));
+	OK(err < 1e-9, "fft on the lattice refined 2 x 3: the noise at grid "
+	    "node i of realization 7 is rng_normal_at(seed, 7, i) (max "
+	    "deviation %.1e)", err);
+	grf_sampler_free(s);
+	grf_model_free(&m);
+}
+
+static void
+test_refined_determinism(void)
+{
+	grf_model m;
+	grf_grid g;
+	grf_sampler *s;
+	rq_err e;
+	size_t N, k;
+	int r;
+
+	for (r = 0; r < 2; r++) {  /* separable (se), 2-D (matern32) */
+		collect a, b, c;
+		int same_j = 1, same_n = 1;
+		const char *what = r ? "matern32 2 x 3" : "se 2 x 3";
+
+		model_refined(&m, r ? GRF_M32 : GRF_SE, &g, 2, 3);
+		N = g.nx * g.ny;
+		a = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		b = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		c = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
+		new_sampler(&s, &m, &g, GRF_METHOD_FFT, 0, 1);
+		grf_sample_run(s, 9, 0, 10, 1, collect_slice, &a, &e);
+		grf_sample_run(s, 9, 0, 10, 3, collect_slice, &b, &e);
+		same_j = memcmp(a.z, b.z, 10 * N * sizeof(float)) == 0;
+		for (k = 0; k < 10; k++) {
+			grf_sample_run(s, 9, k, 1, 1, collect_slice, &c, &e);
+			same_n &= memcmp(c.z, a.z + k * N, N * sizeof(float)) == 0;
+		}
+		OK(same_j, "fft refined %s: 10 realizations with 1 thread = "
+		    "with 3 threads, bit for bit", what);
+		OK(same_n, "fft refined %s: realizations 0..9 one at a time = a "
+		    "run of 10", what);
+		grf_sampler_free(s);
+		free(a.z);
+		free(b.z);
+		free(c.z);
+		grf_model_free(&m);
+	}
+}
+
+/* Data beyond the refinement limit: auto falls back to dense with the
+ * reason, fft refuses naming the limit; data needing two refinements
+ * with no common one up to the limit (1/3 and 1/7: 21); the memory
+ * estimate counts the refined lattice. */
+static void
+test_refined_limit(void)
+{
+	grf_model m;
+	grf_grid g;
+	grf_sample_opts o = { .method = GRF_METHOD_AUTO, .draws = 1,
+		.threads = 1 };
+	grf_sampler *s;
+	rq_err e;
+	int rc;
+	char lim[32];
+
+	snprintf(lim, sizeof lim, "refined up to %d times", GRF_REFINE_MAX);
+	model_se2(&m, GRF_SE, &g);
+	m.data.x[2 * 3] += 0.25 / (GRF_REFINE_MAX + 1);
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
+	    strstr(grf_sampler_reason(s), "datum 4") &&
+	    strstr(grf_sampler_reason(s), lim), "a datum at 1/%d of a cell: "
+	    "auto is dense (%s)", GRF_REFINE_MAX + 1, rc ? e.msg :
+	    grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	o.method = GRF_METHOD_FFT;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_EARG && strstr(e.msg, lim), "... and --method fft is "
+	    "refused: %s", e.msg);
+	m.data.x[2 * 3] = 0.25 * 3 + 0.25 / 3;
+	m.data.x[2 * 5 + 1] = -0.5 + 0.25 * 3 / 7;
+	m.data.x[2 * 4 + 1] = -0.5 + 0.25 / 3;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_EARG && strstr(e.msg, "no common one") && strstr(e.msg,
+	    "datum 6 by 7"), "y at 1/3 and 3/7 of a cell: fft is refused: %s",
+	    e.msg);
+	m.data.x[2 * 5 + 1] = -0.5 + 0.25 * 3 / 5;  /* 1/3 and 3/5: 15 */
+	o.method = GRF_METHOD_AUTO;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && has_refinement(s, "3 x 15"), "x at 1/3, y at 1/3 "
+	    "and 3/5 of a cell: fft on the lattice refined 3 x 15 (%s)",
+	    rc ? e.msg : grf_sampler_reason(s));
+	if (rc == RQ_OK) {
+		/* the estimate counts the refined lattice: a limit just
+		 * below it is refused with it */
+		double mem = grf_sampler_mem(s);
+		grf_sampler_free(s);
+		OK(mem > 15 * 9 * (double)(g.nx * g.ny) * 8, "its memory "
+		    "estimate %.0f bytes counts the refined lattice", mem);
+		o.max_mem = mem * 0.5;
+		rc = grf_sampler_new(&s, &m, &g, &o, &e);
+		OK(rc == RQ_ENOMEM && strstr(e.msg, "refined 3 x 15"), "half "
+		    "that as max_mem is refused: %s", e.msg);
+		if (rc == RQ_OK)
+			grf_sampler_free(s);
+	}
+	grf_model_free(&m);
+}
+
 int
 main(void)
 {
@@ -762,6 +990,10 @@ main(void)
 	grf_model_free(&m);
 
 	test_truncated();
+	test_refined();
+	test_refined_crn();
+	test_refined_determinism();
+	test_refined_limit();
 	test_determinism();
 	test_crn();
 	test_failures();
