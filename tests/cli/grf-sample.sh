@@ -69,6 +69,26 @@ for p in --prior ""; do
 	check "long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s long4.rgrd long1.rgrd && cmp -s long4.rgrd longj.rgrd"
 done
 check "long road: embedding 1680 x 21 along x (1501 nodes + a reach of 129, FFTW-fast; not 3000)" sh -c "$R -f xyz long4.rgrd | grep -q '^# embedding = 1680 x 21\$'"
+# data off the grid lattice but on it refined: x at 0.25 (half a 0.1 m
+# cell), y at thirds of the 0.06 m cells; and the data on their 10 cm
+# measurement lattice under a 4 cm grid (the common lattice: 2 cm)
+sed -e 's/^0.2,0,0.61/0.25,0,0.61/' se.grf > half.grf
+H="-R 0/2/-0.3/0.3 -I 0.1/0.06"   # 21 x 11 nodes
+$S -v -m half.grf $H -o /dev/null 2> vh.txt
+check "refined: -v says fft with the data on the lattice refined 2 x 3" grep -q 'method fft (fft: stationary se kernel with the data on the lattice refined 2 x 3, circulant embedding' vh.txt
+$S -m half.grf $H -n 4 -s 6 -o h4.rgrd
+: > h1.rgrd
+for i in 0 1 2 3; do $S -m half.grf $H -n 1 --index $i -s 6 >> h1.rgrd; done
+$S -m half.grf $H -n 4 -s 6 -j 2 -o hj.rgrd
+check "refined: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s h4.rgrd h1.rgrd && cmp -s h4.rgrd hj.rgrd"
+check "refined: metadata lattice_refinement = 2 x 3" sh -c "$R -f xyz h4.rgrd | grep -q '^# lattice_refinement = 2 x 3\$'"
+$S -m half.grf $H --mean | $R -f xyz | grep -v '^#' > hmf.csv
+$S -m half.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > hmd.csv
+check "refined: --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, hmf.csv hmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+check "data every 10 cm, grid at 4 cm: fft refined 2 x 1" sh -c "$S -v -m se.grf -R 0/2/-0.3/0.3 -I 0.04/0.05 -o /dev/null 2>&1 | grep -q 'with the data on the lattice refined 2 x 1,'"
+sed -e 's/^0.2,0,0.61/0.2058823529411765,0,0.61/' se.grf > scat.grf   # 0.2 + dx/17
+check "a datum at 1/17 of a cell: auto is dense, saying the refinement limit" sh -c "$S -v -m scat.grf $H -o /dev/null 2>&1 | grep -q 'method dense (dense: datum 1 (x = 0.2058823529) is not on the grid lattice x0 + i dx, nor on it refined up to 16 times, so fft cannot condition on it)'"
+expect 2 'nor on it refined up to 16 times; conditioning needs the data on the lattice' "... and --method fft: exit 2 with the reason" $S -m scat.grf $H --method fft
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
 
