@@ -7,21 +7,12 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <time.h>
 
+#include "cli.h"
 #include "grf_lik.h"
 #include "rng.h"
 
 void openblas_set_num_threads(int);
-
-static double
-now(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 int
 main(int argc, char **argv)
@@ -48,12 +39,12 @@ main(int argc, char **argv)
 		return 1;
 	}
 	for (r = 0; r < reps; r++) {
-		double t0 = now();
+		double t0 = cli_now();
 		if (grf_lik_eval(L, th, &ll, g, &e) != RQ_OK) {
 			fprintf(stderr, "grflik_time: %s\n", e.msg);
 			return 1;
 		}
-		t0 = now() - t0;
+		t0 = cli_now() - t0;
 		if (t0 < best)
 			best = t0;
 	}

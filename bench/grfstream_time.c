@@ -17,21 +17,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/resource.h>
-#include <time.h>
 
+#include "cli.h"
 #include "grf_stream.h"
 #include "rng.h"
 
 void openblas_set_num_threads(int);
-
-static double
-now(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 typedef struct sink {
 	long ny;
@@ -94,21 +85,21 @@ main(int argc, char **argv)
 			xd[dim * i + 1] = v * (double)(ny - 1) * dy;
 		zd[i] = 3e-3 * sin(xd[dim * i] * 2.1) * cos(v * 5);
 	}
-	t0 = now();
+	t0 = cli_now();
 	if (grf_stream_new(&st, &k, 0, dx, nx, 0, dy, ny, xd, zd, nd, 1e-6,
 	    &e) != RQ_OK) {
 		fprintf(stderr, "grfstream_time: %s\n", e.msg);
 		return 1;
 	}
-	tplan = now() - t0;
+	tplan = cli_now() - t0;
 	sk.ny = ny;
 	for (r = 0; r < reps; r++) {
-		t0 = now();
+		t0 = cli_now();
 		if (grf_stream_draw(st, 42, (uint64_t)r, consume, &sk, &e)) {
 			fprintf(stderr, "grfstream_time: %s\n", e.msg);
 			return 1;
 		}
-		t0 = now() - t0;
+		t0 = cli_now() - t0;
 		if (t0 < best)
 			best = t0;
 	}

@@ -12,22 +12,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "cli.h"
 #include "rgrd.h"
 #include "road.h"
 #include "tire.h"
 
 #define NPATH 4096    /* distinct wheel states cycled through */
-
-static double
-now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static road *
 rough_road(void)
@@ -107,19 +98,19 @@ main(int argc, char **argv)
 			tire_out o;
 
 			p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
-			t0 = now();
+			t0 = cli_now();
 			for (i = 0; i < n; i++) {
 				tire_eval(&p, rd, &path[i % NPATH], s, &o, ds);
 				sink += o.fz;
 			}
 			printf("%s %s %.0f ns/call road_evals %d\n",
 			    b ? "bicubic" : "bilinear",
-			    c ? "enveloping" : "point", (now() - t0) / n * 1e9,
+			    c ? "enveloping" : "point", (cli_now() - t0) / n * 1e9,
 			    c ? p.plan.n + 1 : 1);
 		}
 	}
 	{
-		double t0 = now(), z, gx, gy;
+		double t0 = cli_now(), z, gx, gy;
 
 		road_set_interp(rd, ROAD_BICUBIC);
 		for (i = 0; i < n * 10; i++) {
@@ -127,7 +118,7 @@ main(int argc, char **argv)
 			    0.1 * (double)(i % 7), &z, &gx, &gy, NULL);
 			sink += z;
 		}
-		printf("bicubic road_eval %.1f ns/call\n", (now() - t0) /
+		printf("bicubic road_eval %.1f ns/call\n", (cli_now() - t0) /
 		    (double)(n * 10) * 1e9);
 	}
 	free(path);

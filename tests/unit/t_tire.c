@@ -14,8 +14,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "cli.h"
 #include "road.h"
 #include "roadfmt.h"
 #include "rng.h"
@@ -931,15 +931,6 @@ test_belgian_block(void)
 	road_free(rd);
 }
 
-static double
-now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void
 test_timing(void)
 {
@@ -958,14 +949,14 @@ test_timing(void)
 		double s[2] = { 0.001, -0.0005 }, ds[2];
 
 		p.contact = c ? TIRE_ENVELOPING : TIRE_POINT;
-		t0 = now();
+		t0 = cli_now();
 		for (i = 0; i < n; i++) {
 			wheel(&in, -0.5 + 4.0 * i / n, 0.1, p.r0 - 0.02, 0.01, 0.01,
 			    10, 0.1, 0, 21.8);
 			tire_eval(&p, rd, &in, s, &o, ds);
 			sink += o.fz;
 		}
-		t1 = now();
+		t1 = cli_now();
 		printf("# tire_eval %s: %.0f ns per call (%d calls, %d road "
 		    "evaluations each)\n", c ? "enveloping" : "point",
 		    (t1 - t0) / n * 1e9, n, c ? p.plan.n : 1);
