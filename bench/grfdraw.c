@@ -27,20 +27,6 @@
 /* Jitter on the diagonal so that smooth kernels factorise. */
 #define DRAW_JITTER 1e-10
 
-static double
-mean_at(const grf_model *m, const double *x)
-{
-	double v = 0;
-	int d;
-
-	if (m->nbeta) {
-		v = m->beta[0];
-		for (d = 1; d < m->nbeta; d++)
-			v += m->beta[d] * x[d - 1];
-	}
-	return v;
-}
-
 int
 main(int argc, char **argv)
 {
@@ -168,8 +154,8 @@ main(int argc, char **argv)
 		row[0] = x[i * dim];
 		if (dim == 2)
 			row[1] = x[i * dim + 1];
-		row[dim] = z[i] + mean_at(&m, x + i * dim) + sqrt(m.nugget) *
-		    rng_normal_at(seed, 1, i);
+		row[dim] = z[i] + grf_model_mean(&m, x + i * dim) +
+		    sqrt(m.nugget) * rng_normal_at(seed, 1, i);
 		csvio_write_row(stdout, row, (size_t)dim + 1, NULL);
 	}
 	free(x);

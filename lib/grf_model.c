@@ -49,6 +49,20 @@ grf_model_set_theta(grf_model *m, const double *theta)
 		m->par[j] = is_log(m->kind, m->dim, j) ? exp(theta[j]) : theta[j];
 }
 
+double
+grf_model_mean(const grf_model *m, const double *x)
+{
+	double v = 0;
+	int d;
+
+	if (m->nbeta) {
+		v = m->beta[0];
+		for (d = 1; d < m->nbeta; d++)
+			v += m->beta[d] * x[d - 1];
+	}
+	return v;
+}
+
 void
 grf_model_kernel(const grf_model *m, grf_kernel *k)
 {

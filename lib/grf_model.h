@@ -56,6 +56,9 @@ void grf_model_theta(const grf_model *m, double *theta);
 void grf_model_set_theta(grf_model *m, const double *theta);
 /* The model's kernel, ready to evaluate. */
 void grf_model_kernel(const grf_model *m, grf_kernel *k);
+/* The mean function at the point x (dim coordinates): beta0 + sum_d
+ * beta_{1+d} x_d over the model's nbeta coefficients (0 without). */
+double grf_model_mean(const grf_model *m, const double *x);
 
 /* FNV-1a 64-bit digest of the model's kernel, parameters and data (the
  * bytes of their canonical text), for provenance. */

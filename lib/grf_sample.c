@@ -158,20 +158,6 @@ typedef struct ws {
 
 /* ---------------------------------------------------------------- */
 
-static double
-mean_at(const grf_model *m, const double *x)
-{
-	double v = 0;
-	int d;
-
-	if (m->nbeta) {
-		v = m->beta[0];
-		for (d = 1; d < m->nbeta; d++)
-			v += m->beta[d] * x[d - 1];
-	}
-	return v;
-}
-
 /* Coordinates of field node i. */
 static void
 node_x(const grf_sampler *s, size_t i, double *x)
@@ -252,7 +238,7 @@ setup_data(grf_sampler *s, rq_err *e)
 	free(diag);
 	r = s->alpha;
 	for (i = 0; i < n; i++)
-		r[i] = m->data.y[i] - mean_at(m, s->xd + i * dim);
+		r[i] = m->data.y[i] - grf_model_mean(m, s->xd + i * dim);
 	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
 	    (lapack_int)n, r, (lapack_int)n);
 	return RQ_OK;
@@ -284,7 +270,7 @@ setup_dense(grf_sampler *s, rq_err *e)
 		s->var[j] = grf_kernel_eval(&s->k, xj, xj, NULL);
 		if (K)
 			K[j + j * nf] = s->var[j];
-		s->mu[j] = mean_at(s->m, xj);
+		s->mu[j] = grf_model_mean(s->m, xj);
 	}
 	if (n > 0) {
 		/* V = L^-1 K_DG (n x nf); posterior covariance K_GG - V^T V
@@ -996,7 +982,7 @@ mean_add(const grf_sampler *s, double *f)
 		for (iy = 0; iy < ny; iy++) {
 			if (s->dim == 2)
 				x[1] = s->g.y0 + (double)iy * s->g.dy;
-			row[iy] += mean_at(s->m, x);
+			row[iy] += grf_model_mean(s->m, x);
 		}
 	}
 }
@@ -1094,8 +1080,8 @@ setup_stream(grf_sampler *s, rq_err *e)
 		if (!(r = malloc(s->n * sizeof *r)))
 			return oom(e);
 		for (i = 0; i < s->n; i++)
-			r[i] = s->m->data.y[i] - mean_at(s->m, s->xd + i *
-			    s->dim);
+			r[i] = s->m->data.y[i] - grf_model_mean(s->m,
+			    s->xd + i * s->dim);
 	}
 	rc = grf_stream_new(&s->st, &s->k, s->g.x0, s->g.dx, (long)s->g.nx,
 	    s->g.y0, s->g.dy, (long)s->sny, s->n ? s->xd : NULL, r,
@@ -1131,7 +1117,7 @@ stream_slice(void *arg, long ixl, const double *z)
 	for (iy = 0; iy < ny; iy++) {
 		if (s->dim == 2)
 			x[1] = s->g.y0 + (double)iy * s->g.dy;
-		v = z[iy] + mean_at(s->m, x);
+		v = z[iy] + grf_model_mean(s->m, x);
 		if (c->noise)
 			v += sn * rng_normal_at(c->seed, c->index,
 			    GRF_NOISE_NUGGET + ix * ny + iy);
