@@ -1048,12 +1048,26 @@ data_pass(const grf_stream *s, work *w, uint64_t seed, uint64_t index)
 	}
 }
 
+/* out[0..ny-1] += wgt ky(y_iy - y_d) (out[0] += wgt on a profile). */
+static void
+add_datum(const grf_stream *s, long d, double wgt, double *out)
+{
+	long j, ny = s->ny;
+
+	if (s->dim == 1) {
+		out[0] += wgt;
+		return;
+	}
+	for (j = 0; j < ny; j++)
+		out[j] += wgt * s->Kyg[d * ny + j];
+}
+
 /* sum_d sigma2 kx(x - x_d) ky(y - y_d) r_d over data within xcut, added
  * to out[0..ny-1]. */
 static void
 corr_direct(const grf_stream *s, double x, const double *r, double *out)
 {
-	long lo = 0, hi = s->nd, mid, d, j, ny = s->ny;
+	long lo = 0, hi = s->nd, mid, d;
 
 	/* first datum with x_d >= x - xcut */
 	while (lo < hi) {
@@ -1063,15 +1077,8 @@ corr_direct(const grf_stream *s, double x, const double *r, double *out)
 		else
 			hi = mid;
 	}
-	for (d = lo; d < s->nd && s->xs[d] <= x + s->xcut; d++) {
-		double wgt = s->k.sigma2 * kx_unit(s, x - s->xs[d]) * r[d];
-		if (s->dim == 1) {
-			out[0] += wgt;
-			continue;
-		}
-		for (j = 0; j < ny; j++)
-			out[j] += wgt * s->Kyg[d * ny + j];
-	}
+	for (d = lo; d < s->nd && s->xs[d] <= x + s->xcut; d++)
+		add_datum(s, d, s->k.sigma2 * kx_unit(s, x - s->xs[d]) * r[d], out);
 }
 
 /* Profile sigma2 sum_{d in x-step k} r_d ky(y_iy - y_d) into out. */
@@ -1079,18 +1086,11 @@ static void
 step_profile(const grf_stream *s, long k, const double *r, double *out)
 {
 	const xstep *x = &s->xst[k];
-	long d, j, ny = s->ny;
+	long d;
 
-	memset(out, 0, (size_t)ny * sizeof *out);
-	for (d = x->d0; d < x->d0 + x->nd; d++) {
-		double wgt = s->k.sigma2 * r[d];
-		if (s->dim == 1) {
-			out[0] += wgt;
-			continue;
-		}
-		for (j = 0; j < ny; j++)
-			out[j] += wgt * s->Kyg[d * ny + j];
-	}
+	memset(out, 0, (size_t)s->ny * sizeof *out);
+	for (d = x->d0; d < x->d0 + x->nd; d++)
+		add_datum(s, d, s->k.sigma2 * r[d], out);
 }
 
 /* ou along x (m = 1): the correction c(x) = sum_k e^(-lambda |x - x_k|)
