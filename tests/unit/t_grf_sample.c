@@ -459,6 +459,33 @@ collect_slice(void *ctx, size_t k, size_t ix, const float *slice, rq_err *e)
 	return RQ_OK;
 }
 
+/* Sampler s on the nx x ny grid g: 10 realizations with 1 thread = with 3
+ * threads, and one at a time = a run of 10, bit for bit. */
+static void
+check_splits(grf_sampler *s, const grf_grid *g, const char *what)
+{
+	size_t N = g->nx * g->ny, k;
+	collect a = { calloc(10 * N, sizeof(float)), g->nx, g->ny };
+	collect b = { calloc(10 * N, sizeof(float)), g->nx, g->ny };
+	collect c = { calloc(10 * N, sizeof(float)), g->nx, g->ny };
+	int same_j, same_n = 1;
+	rq_err e;
+
+	grf_sample_run(s, 9, 0, 10, 1, collect_slice, &a, &e);
+	grf_sample_run(s, 9, 0, 10, 3, collect_slice, &b, &e);
+	same_j = memcmp(a.z, b.z, 10 * N * sizeof(float)) == 0;
+	for (k = 0; k < 10; k++) {
+		grf_sample_run(s, 9, k, 1, 1, collect_slice, &c, &e);
+		same_n &= memcmp(c.z, a.z + k * N, N * sizeof(float)) == 0;
+	}
+	OK(same_j, "%s: 10 realizations with 1 thread = with 3 threads, bit "
+	    "for bit", what);
+	OK(same_n, "%s: realizations 0..9 one at a time = a run of 10", what);
+	free(a.z);
+	free(b.z);
+	free(c.z);
+}
+
 static void
 test_determinism(void)
 {
@@ -466,32 +493,12 @@ test_determinism(void)
 	grf_grid g;
 	grf_sampler *s;
 	grf_method meth;
-	rq_err e;
-	size_t N, k;
 
 	model_se2(&m, GRF_OU, &g);
-	N = g.nx * g.ny;
 	for (meth = GRF_METHOD_DENSE; meth <= GRF_METHOD_STREAM; meth++) {
-		collect a = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
-		collect b = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
-		collect c = { calloc(10 * N, sizeof(float)), g.nx, g.ny };
-		int same_j = 1, same_n = 1;
 		new_sampler(&s, &m, &g, meth, 0, 1);
-		grf_sample_run(s, 9, 0, 10, 1, collect_slice, &a, &e);
-		grf_sample_run(s, 9, 0, 10, 3, collect_slice, &b, &e);
-		same_j = memcmp(a.z, b.z, 10 * N * sizeof(float)) == 0;
-		for (k = 0; k < 10; k++) {
-			grf_sample_run(s, 9, k, 1, 1, collect_slice, &c, &e);
-			same_n &= memcmp(c.z, a.z + k * N, N * sizeof(float)) == 0;
-		}
-		OK(same_j, "%s: 10 realizations with 1 thread = with 3 threads, "
-		    "bit for bit", grf_method_name(meth));
-		OK(same_n, "%s: realizations 0..9 one at a time = a run of 10",
-		    grf_method_name(meth));
+		check_splits(s, &g, grf_method_name(meth));
 		grf_sampler_free(s);
-		free(a.z);
-		free(b.z);
-		free(c.z);
 	}
 	grf_model_free(&m);
 }
@@ -821,36 +828,14 @@ test_refined_determinism(void)
 	grf_model m;
 	grf_grid g;
 	grf_sampler *s;
-	rq_err e;
-	size_t N, k;
 	int r;
 
 	for (r = 0; r < 2; r++) {  /* separable (se), 2-D (matern32) */
-		collect a, b, c;
-		int same_j = 1, same_n = 1;
-		const char *what = r ? "matern32 2 x 3" : "se 2 x 3";
-
 		model_refined(&m, r ? GRF_M32 : GRF_SE, &g, 2, 3);
-		N = g.nx * g.ny;
-		a = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
-		b = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
-		c = (collect){ calloc(10 * N, sizeof(float)), g.nx, g.ny };
 		new_sampler(&s, &m, &g, GRF_METHOD_FFT, 0, 1);
-		grf_sample_run(s, 9, 0, 10, 1, collect_slice, &a, &e);
-		grf_sample_run(s, 9, 0, 10, 3, collect_slice, &b, &e);
-		same_j = memcmp(a.z, b.z, 10 * N * sizeof(float)) == 0;
-		for (k = 0; k < 10; k++) {
-			grf_sample_run(s, 9, k, 1, 1, collect_slice, &c, &e);
-			same_n &= memcmp(c.z, a.z + k * N, N * sizeof(float)) == 0;
-		}
-		OK(same_j, "fft refined %s: 10 realizations with 1 thread = "
-		    "with 3 threads, bit for bit", what);
-		OK(same_n, "fft refined %s: realizations 0..9 one at a time = a "
-		    "run of 10", what);
+		check_splits(s, &g, r ? "fft refined matern32 2 x 3" :
+		    "fft refined se 2 x 3");
 		grf_sampler_free(s);
-		free(a.z);
-		free(b.z);
-		free(c.z);
 		grf_model_free(&m);
 	}
 }
