@@ -46,12 +46,26 @@ mk(grf_kind kind, int dim, double sigma2, double ellx, double elly)
 }
 
 /* ---------------------------------------------------------------- */
+static void
+mmul(int m, const double *a, const double *b, double *c)
+{
+	int i, j, l;
+
+	for (i = 0; i < m; i++)
+		for (j = 0; j < m; j++) {
+			double s = 0;
+			for (l = 0; l < m; l++)
+				s += a[i + l * m] * b[l + j * m];
+			c[i + j * m] = s;
+		}
+}
+
 /* reference matrix exponential: scaling and squaring of a Taylor sum */
 static void
 expm_ref(int m, const double *F, double t, double *E)
 {
 	double X[9], T[9], P[9], S[9];
-	int i, j, l, kk, sq = 0;
+	int i, kk, sq = 0;
 	double nrm = 0;
 
 	for (i = 0; i < m * m; i++) {
@@ -69,42 +83,17 @@ expm_ref(int m, const double *F, double t, double *E)
 	for (i = 0; i < m; i++)
 		S[i + i * m] = P[i + i * m] = 1;
 	for (kk = 1; kk < 30; kk++) {
-		for (i = 0; i < m; i++)
-			for (j = 0; j < m; j++) {
-				double s = 0;
-				for (l = 0; l < m; l++)
-					s += P[i + l * m] * X[l + j * m];
-				T[i + j * m] = s / kk;
-			}
-		memcpy(P, T, sizeof T);
-		for (i = 0; i < m * m; i++)
+		mmul(m, P, X, T);
+		for (i = 0; i < m * m; i++) {
+			P[i] = T[i] / kk;
 			S[i] += P[i];
+		}
 	}
 	for (; sq > 0; sq--) {
-		for (i = 0; i < m; i++)
-			for (j = 0; j < m; j++) {
-				double s = 0;
-				for (l = 0; l < m; l++)
-					s += S[i + l * m] * S[l + j * m];
-				T[i + j * m] = s;
-			}
+		mmul(m, S, S, T);
 		memcpy(S, T, sizeof T);
 	}
 	memcpy(E, S, sizeof(double) * m * m);
-}
-
-static void
-mmul(int m, const double *a, const double *b, double *c)
-{
-	int i, j, l;
-
-	for (i = 0; i < m; i++)
-		for (j = 0; j < m; j++) {
-			double s = 0;
-			for (l = 0; l < m; l++)
-				s += a[i + l * m] * b[l + j * m];
-			c[i + j * m] = s;
-		}
 }
 
 static void
