@@ -47,6 +47,15 @@ def rd(f):
     h = rows[0].strip().split(',')
     a = [[float(x) for x in l.split(',')] for l in rows[1:]]
     return {k: A(r[i] for r in a) for i, k in enumerate(h)}
+def write_grid(name, x, y, zf):
+    """an x,y,z CSV grid of float32-exact heights zf(x, y)"""
+    import struct
+    f32 = lambda v: struct.unpack('f', struct.pack('f', v))[0]
+    with open(name, 'w') as f:
+        f.write('x,y,z\n')
+        for xi in x:
+            for yi in y:
+                f.write('%r,%r,%r\n' % (xi, yi, f32(zf(xi, yi))))
 def meta(f, k):
     for l in open(f):
         if l.startswith('# ' + k + ' = '):
@@ -134,15 +143,9 @@ check "flat road: the path is held within 1 mm ($4)" py "exit(0 if $4 < 1e-3 els
 # --- roads made here: x,y,z CSV grids through road-to-rgr ------------------
 # a laterally symmetric road: bumps and a cross-slope pattern even in y
 py "
-import struct
-f32 = lambda v: struct.unpack('f', struct.pack('f', v))[0]
-x = [-2 + 0.02 * i for i in range(901)]; y = [-1.5 + 0.05 * j for j in range(61)]
-with open('sym.csv', 'w') as f:
-    f.write('x,y,z\n')
-    for xi in x:
-        for yi in y:
-            z = 0.02 * math.sin(2 * math.pi * xi / 1.7) * math.cos(2 * math.pi * yi / 2.2) + 0.01 * math.sin(2 * math.pi * xi / 0.6 + 1) * (yi * yi)
-            f.write('%r,%r,%r\n' % (xi, yi, f32(z)))
+write_grid('sym.csv', [-2 + 0.02 * i for i in range(901)], [-1.5 + 0.05 * j for j in range(61)],
+    lambda xi, yi: 0.02 * math.sin(2 * math.pi * xi / 1.7) * math.cos(2 * math.pi * yi / 2.2)
+    + 0.01 * math.sin(2 * math.pi * xi / 0.6 + 1) * (yi * yi))
 "
 road-to-rgr -o sym.rgrd sym.csv
 mbd-run -V "$V" -r sym.rgrd --start 0 -t 1 --dt-out 0.01 -o sym.out.csv \
@@ -171,15 +174,8 @@ check "symmetric road: no lateral motion or roll ($3 < 1e-7 m, rad)" py "exit(0 
 
 # a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
 py "
-import struct
-f32 = lambda v: struct.unpack('f', struct.pack('f', v))[0]
-x = [-2 + 0.01 * i for i in range(1601)]; y = [-1.5 + 0.1 * j for j in range(31)]
-with open('cleat.csv', 'w') as f:
-    f.write('x,y,z\n')
-    for xi in x:
-        z = 0.05 * math.sin(math.pi * (xi - 9.9) / 0.2) if 9.9 < xi < 10.1 else 0.0
-        for yi in y:
-            f.write('%r,%r,%r\n' % (xi, yi, f32(z)))
+write_grid('cleat.csv', [-2 + 0.01 * i for i in range(1601)], [-1.5 + 0.1 * j for j in range(31)],
+    lambda xi, yi: 0.05 * math.sin(math.pi * (xi - 9.9) / 0.2) if 9.9 < xi < 10.1 else 0.0)
 "
 road-to-rgr -o cleat.rgrd cleat.csv
 for tire in enveloping point; do
