@@ -242,6 +242,36 @@ rnd(void)
 	return (double)(seed >> 11) / 9007199254740992.0 * 2 - 1;
 }
 
+/* The worst |dF/dy + cj dF/dy' - J| / (1 + |.|) over the dense n x n J
+ * (column-major), by central differences of the residual at (t, y, yp). */
+static double
+fd_worst(mbd_dae *d, double t, double cj, double *y, double *yp,
+    const double *J, long n)
+{
+	double *F1 = malloc((size_t)n * sizeof *F1);
+	double *F2 = malloc((size_t)n * sizeof *F2), worst = 0;
+	long i, j;
+
+	for (j = 0; j < n; j++) {
+		double h = 1e-6 * (1 + fabs(y[j])), sy = y[j], syp = yp[j];
+		y[j] = sy + h;
+		yp[j] = syp + cj * h;
+		mbd_dae_residual(d, t, y, yp, F1);
+		y[j] = sy - h;
+		yp[j] = syp - cj * h;
+		mbd_dae_residual(d, t, y, yp, F2);
+		y[j] = sy;
+		yp[j] = syp;
+		for (i = 0; i < n; i++) {
+			double f = (F1[i] - F2[i]) / (2 * h);
+			worst = fmax(worst, fabs(f - J[j * n + i]) / (1 + fabs(f)));
+		}
+	}
+	free(F1);
+	free(F2);
+	return worst;
+}
+
 static void
 test_jacobian(void)
 {
@@ -260,7 +290,7 @@ test_jacobian(void)
 	mbd_system *s;
 	mbd_dae *d;
 	rq_err e;
-	double *q, *y, *yp, *F, *F1, *F2, *J, worst, mv;
+	double *q, *y, *yp, *F, *J, worst, mv;
 	long n, i, j;
 	int trial, it, bb;
 
@@ -285,8 +315,6 @@ test_jacobian(void)
 	y = malloc((size_t)n * sizeof *y);
 	yp = malloc((size_t)n * sizeof *yp);
 	F = malloc((size_t)n * sizeof *F);
-	F1 = malloc((size_t)n * sizeof *F1);
-	F2 = malloc((size_t)n * sizeof *F2);
 	J = malloc((size_t)n * (size_t)n * sizeof *J);
 	OK(mbd_ic_finish(s, 0, q, y, yp, &e) == RQ_OK, "initial conditions");
 	mbd_dae_residual(d, 0, y, yp, F);
@@ -306,23 +334,7 @@ test_jacobian(void)
 			yp[i] = rnd();
 		}
 		mbd_dae_jac_dense(d, t, cj, y, yp, J);
-		worst = 0;
-		for (j = 0; j < n; j++) {
-			double h = 1e-6 * (1 + fabs(y[j])), sy = y[j], syp = yp[j];
-			y[j] = sy + h;
-			yp[j] = syp + cj * h;
-			mbd_dae_residual(d, t, y, yp, F1);
-			y[j] = sy - h;
-			yp[j] = syp - cj * h;
-			mbd_dae_residual(d, t, y, yp, F2);
-			y[j] = sy;
-			yp[j] = syp;
-			for (i = 0; i < n; i++) {
-				double f = (F1[i] - F2[i]) / (2 * h);
-				worst = fmax(worst, fabs(f - J[j * n + i]) /
-				    (1 + fabs(f)));
-			}
-		}
+		worst = fd_worst(d, t, cj, y, yp, J, n);
 		OK(worst < 1e-5, "#%d: Jacobian with user blocks = central "
 		    "differences of the residual (worst relative %.2g)", trial,
 		    worst);
@@ -337,8 +349,6 @@ test_jacobian(void)
 	free(y);
 	free(yp);
 	free(F);
-	free(F1);
-	free(F2);
 	free(J);
 	mbd_dae_free(d);
 	mbd_system_free(s);
@@ -370,11 +380,11 @@ test_prune_one_body(void)
 	    "[body a]\nmass = 1\ninertia = 0.1 0.1 0.1\n"
 	    "position = 0 0 0\nvelocity = 2 0 0\n";
 	const char *bodies[] = { "a" };
-	double s0 = 0, *q, *y, *yp, *F1, *F2, *J, worst = 0, mv;
+	double s0 = 0, *q, *y, *yp, *J, worst, mv;
 	mbd_system *s;
 	mbd_dae *d;
 	rq_err e;
-	long n, i, j;
+	long n, j;
 	int it;
 
 	if (mbd_model_parse(&s, one, strlen(one), "one.ini", NULL, &e) !=
@@ -393,8 +403,6 @@ test_prune_one_body(void)
 	n = mbd_dae_size(d);
 	y = malloc((size_t)n * sizeof *y);
 	yp = malloc((size_t)n * sizeof *yp);
-	F1 = malloc((size_t)n * sizeof *F1);
-	F2 = malloc((size_t)n * sizeof *F2);
 	J = calloc((size_t)n * (size_t)n, sizeof *J);
 	mbd_ic_finish(s, 0, q, y, yp, &e);
 	OK(mbd_dae_prune_user(d, 0, y, yp, &e) == RQ_OK, "pruned at x = 0");
@@ -409,28 +417,13 @@ test_prune_one_body(void)
 				J[j * n + ri[k]] = v[k];
 		free(v);
 	}
-	for (j = 0; j < n; j++) {
-		double h = 1e-6 * (1 + fabs(y[j])), sy = y[j], syp = yp[j];
-		y[j] = sy + h;
-		yp[j] = syp + 10 * h;
-		mbd_dae_residual(d, 0, y, yp, F1);
-		y[j] = sy - h;
-		yp[j] = syp - 10 * h;
-		mbd_dae_residual(d, 0, y, yp, F2);
-		y[j] = sy;
-		yp[j] = syp;
-		for (i = 0; i < n; i++)
-			worst = fmax(worst, fabs((F1[i] - F2[i]) / (2 * h) -
-			    J[j * n + i]) / (1 + fabs(J[j * n + i])));
-	}
+	worst = fd_worst(d, 0, 10, y, yp, J, n);
 	OK(worst < 1e-5, "a one-body element's coupling absent at the initial "
 	    "state is kept: sparse Jacobian = central differences at x = 2 "
 	    "(worst relative %.2g)", worst);
 	free(q);
 	free(y);
 	free(yp);
-	free(F1);
-	free(F2);
 	free(J);
 	mbd_dae_free(d);
 	mbd_system_free(s);
