@@ -893,6 +893,33 @@ unit_from(double *u, const double *a, const double *b)
 	v3_scale(u, 1 / v3_norm(u), u);
 }
 
+/* The angle *th about the unit axis u through c at which the point X0
+ * (at angle 0) is at squared distance len2 from Y: Newton from *th.  0,
+ * or -1 without convergence. */
+static int
+close_angle(const double *u, const double *c, const double *X0,
+    const double *Y, double len2, double *th)
+{
+	double R[9], X[3], e[3], t[3], d[3], g, dg;
+	int it;
+
+	for (it = 0; it < VH_POSE_ITER; it++) {
+		rot_axis(R, u, *th);
+		xf_about(X, R, c, X0);
+		v3_sub(e, X, Y);
+		g = v3_dot(e, e) - len2;
+		if (fabs(g) < VH_POSE_TOL)
+			return 0;
+		v3_sub(t, X, c);
+		v3_cross(d, u, t);
+		dg = 2 * v3_dot(e, d);
+		if (!(fabs(dg) > 0))
+			return -1;
+		*th -= g / dg;
+	}
+	return -1;
+}
+
 /* The corner's pose with the lower arm turned by th.  0, or -1 when the
  * linkage does not close. */
 static int
@@ -900,8 +927,7 @@ corner_pose(const vh_axle *a, int side, double th, vh_pose *p)
 {
 	double lf[3], lb[3], uf[3], ub[3], L[3], U[3], T[3], Tc[3], W[3];
 	double Sa[3], Sc[3], al[3], au[3], L1[3], U1[3], d0[3], d1[3], ax[3];
-	double R1[9], R2[9], g, dg, phi = th, psi = 0, ulen2, tlen2, sn, cs;
-	int it;
+	double R1[9], R2[9], T0[3], phi = th, psi = 0, sn, cs;
 
 	apt(a, a->lca_f, side, lf);
 	apt(a, a->lca_b, side, lb);
@@ -918,27 +944,14 @@ corner_pose(const vh_axle *a, int side, double th, vh_pose *p)
 	unit_from(au, uf, ub);
 	rot_axis(p->Rl, al, th);
 	xf_about(L1, p->Rl, lb, L);
-	/* the upper arm: |U1 - L1| = |U - L| */
+	/* the upper arm about its axis: |U1 - L1| = |U - L| */
 	v3_sub(d0, U, L);
-	ulen2 = v3_dot(d0, d0);
-	for (it = 0; it < VH_POSE_ITER; it++) {
-		double e[3], t[3];
-		rot_axis(p->Ru, au, phi);
-		xf_about(U1, p->Ru, ub, U);
-		v3_sub(e, U1, L1);
-		g = v3_dot(e, e) - ulen2;
-		if (fabs(g) < VH_POSE_TOL)
-			break;
-		v3_sub(t, U1, ub);
-		v3_cross(d1, au, t);
-		dg = 2 * v3_dot(e, d1);
-		if (!(fabs(dg) > 0))
-			return -1;
-		phi -= g / dg;
-	}
-	if (it == VH_POSE_ITER)
+	if (close_angle(au, ub, U, L1, v3_dot(d0, d0), &phi) != 0)
 		return -1;
-	/* the upright: the ball-joint line d0 -> d1, then about d1 */
+	rot_axis(p->Ru, au, phi);
+	xf_about(U1, p->Ru, ub, U);
+	/* the upright: the ball-joint line d0 -> d1 (R1), then about d1 (R2)
+	 * to keep the tie rod's length */
 	unit_from(d0, U, L);
 	unit_from(d1, U1, L1);
 	v3_cross(ax, d0, d1);
@@ -949,28 +962,14 @@ corner_pose(const vh_axle *a, int side, double th, vh_pose *p)
 	else
 		v3_set(ax, 1, 0, 0);
 	rot_axis(R1, ax, atan2(sn, cs));
+	v3_sub(ax, T, L);
+	m3_mul_v(T0, R1, ax);
+	v3_add(T0, T0, L1);
 	v3_sub(ax, T, Tc);
-	tlen2 = v3_dot(ax, ax);
-	for (it = 0; it < VH_POSE_ITER; it++) {
-		double T1[3], e[3], t[3], dt[3];
-		rot_axis(R2, d1, psi);
-		m3_mul(p->Rp, R2, R1);
-		v3_sub(t, T, L);
-		m3_mul_v(T1, p->Rp, t);
-		v3_add(T1, T1, L1);
-		v3_sub(e, T1, Tc);
-		g = v3_dot(e, e) - tlen2;
-		if (fabs(g) < VH_POSE_TOL)
-			break;
-		v3_sub(t, T1, L1);
-		v3_cross(dt, d1, t);
-		dg = 2 * v3_dot(e, dt);
-		if (!(fabs(dg) > 0))
-			return -1;
-		psi -= g / dg;
-	}
-	if (it == VH_POSE_ITER)
+	if (close_angle(d1, L1, T0, Tc, v3_dot(ax, ax), &psi) != 0)
 		return -1;
+	rot_axis(R2, d1, psi);
+	m3_mul(p->Rp, R2, R1);
 	v3_copy(p->bl, lb);
 	v3_copy(p->bu, ub);
 	v3_copy(p->L0, L);
