@@ -27,12 +27,27 @@ cd "$work"
 "$BENCHBIN/mkroad" 686 123 0.02 0.02 > rough.rgrd
 
 meta() { sed -n "s/^# $2 = //p" "$1"; }
-# cpu ARGS...: best user+system seconds of 3 runs of mbd-run ARGS -o out.csv
+# cpu1 ARGS...: user+system seconds of one run of mbd-run ARGS -o out.csv
+# (the child's rusage to the microsecond through Python when it is
+# there; /usr/bin/time rounds to 10 ms)
+if /usr/bin/python3 -c 'import resource' 2> /dev/null; then
+	cpu1() {
+		/usr/bin/python3 -c 'import resource, subprocess, sys
+subprocess.run(sys.argv[1:], check=True)
+r = resource.getrusage(resource.RUSAGE_CHILDREN)
+print("%.4f" % (r.ru_utime + r.ru_stime))' "$BIN/mbd-run" "$@" -o out.csv
+	}
+else
+	cpu1() {
+		/usr/bin/time -f '%U %S' -o tm.txt "$BIN/mbd-run" "$@" -o out.csv
+		awk '{ printf "%.3f", $1 + $2 }' tm.txt
+	}
+fi
+# cpu ARGS...: best of 3 cpu1
 cpu() {
 	best=""
 	for i in 1 2 3; do
-		/usr/bin/time -f '%U %S' -o tm.txt "$BIN/mbd-run" "$@" -o out.csv
-		c=$(awk '{ printf "%.3f", $1 + $2 }' tm.txt)
+		c=$(cpu1 "$@")
 		if [ -z "$best" ] || awk "BEGIN{exit !($c < $best)}"; then best=$c; fi
 	done
 	echo "$best"

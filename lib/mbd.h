@@ -53,6 +53,8 @@ typedef struct mbd_opts {
 	int jacobian;   /* enum mbd_jacobian */
 	int max_order;  /* BDF order limit, 1..5 */
 	double h_max;   /* maximum step, s (0: none) */
+	int turn_jacobian; /* reuse the Jacobian turned with the bodies
+	                      (mbd_sim.c; default 1, 0 for comparisons) */
 } mbd_opts;
 
 /* Counters and figures of a run so far. */

@@ -342,6 +342,13 @@ struct _SUNContext;
 struct _generic_SUNLinearSolver *mbd_ls_new(
     struct _generic_SUNLinearSolver *inner, long n, int sparse,
     struct _SUNContext *ctx);
+/* Sets transforms around each solve of S: the right-hand side goes
+ * through pre (in place) before the solve, the solution through post
+ * after it, both called with data (mbd_sim.c turns a reused iteration
+ * matrix with the bodies). */
+void mbd_ls_set_transform(struct _generic_SUNLinearSolver *S,
+    void (*pre)(void *, double *), void (*post)(void *, double *),
+    void *data);
 
 /* ---- IDA's vectors (mbd_nvec.c) ------------------------------------------ */
 
@@ -453,6 +460,9 @@ static inline void mbd_quat_to_A(double *A, const double *p)
 }
 /* Unit quaternion of a rotation matrix (Shepperd's method), e0 >= 0. */
 void mbd_A_to_quat(double *p, const double *A);
+/* o = p (x) q, the quaternion product (o may be p or q): A(o) =
+ * A(p) A(q) for unit p, q. */
+void mbd_quat_mul(double *o, const double *p, const double *q);
 /* p <- p * q(dpi'): a body-axes rotation by the vector dpi' (exact
  * exponential), renormalised. */
 void mbd_quat_rotate(double *p, const double *dpi);

@@ -54,6 +54,8 @@ typedef struct ls_content {
 	double *R, *C, *rmax, *cmax;
 	int sparse;
 	ls_lu lu;
+	void (*pre)(void *, double *), (*post)(void *, double *);
+	void *tdata;
 } ls_content;
 
 #define LSC(S) ((ls_content *)(S)->content)
@@ -273,6 +275,14 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 	long i;
 	int rc;
 
+	if (c->pre) {
+		/* the solves below work in place: x may be b */
+		if (xd != bd)
+			memcpy(xd, bd, (size_t)c->n * sizeof *xd);
+		c->pre(c->tdata, xd);
+		bd = xd;
+	}
+	rc = 0;
 	if (c->sparse && c->lu.ok) {
 		/* x = C Q U^-1 L^-1 P Rs^-1 R b, as KLU's solve does it */
 		const ls_lu *f = &c->lu;
@@ -297,15 +307,28 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 		}
 		for (k = 0; k < c->n; k++)
 			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
-		return 0;
+	} else {
+		for (i = 0; i < c->n; i++)
+			xd[i] = c->R[i] * bd[i];
+		if ((rc = SUNLinSolSolve(c->inner, A, x, x, tol)) != 0)
+			return rc;
+		for (i = 0; i < c->n; i++)
+			xd[i] *= c->C[i];
 	}
-	for (i = 0; i < c->n; i++)
-		xd[i] = c->R[i] * bd[i];
-	if ((rc = SUNLinSolSolve(c->inner, A, x, x, tol)) != 0)
-		return rc;
-	for (i = 0; i < c->n; i++)
-		xd[i] *= c->C[i];
-	return 0;
+	if (c->post)
+		c->post(c->tdata, xd);
+	return rc;
+}
+
+void
+mbd_ls_set_transform(SUNLinearSolver S, void (*pre)(void *, double *),
+    void (*post)(void *, double *), void *data)
+{
+	ls_content *c = LSC(S);
+
+	c->pre = pre;
+	c->post = post;
+	c->tdata = data;
 }
 
 static sunindextype

@@ -57,6 +57,18 @@ mbd_A_to_quat(double *p, const double *A)
 }
 
 void
+mbd_quat_mul(double *o, const double *p, const double *q)
+{
+	double r[4];
+
+	r[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3];
+	r[1] = p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2];
+	r[2] = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1];
+	r[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0];
+	memcpy(o, r, sizeof r);
+}
+
+void
 mbd_quat_rotate(double *p, const double *dpi)
 {
 	double th = v3_norm(dpi), c = cos(0.5 * th), s, q[4], o[4], n;
@@ -68,11 +80,8 @@ mbd_quat_rotate(double *p, const double *dpi)
 	q[1] = s * dpi[0];
 	q[2] = s * dpi[1];
 	q[3] = s * dpi[2];
-	/* o = p (x) q: body-axes rotation composes on the right */
-	o[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3];
-	o[1] = p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2];
-	o[2] = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1];
-	o[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0];
+	/* body-axes rotation composes on the right */
+	mbd_quat_mul(o, p, q);
 	n = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
 	for (i = 0; i < 4; i++)
 		p[i] = o[i] / n;

@@ -1244,9 +1244,14 @@ expand_joint(mbd_system *s, mbd_joint *jt)
 		rc = add_prim(s, jt, PR_SPH, -1, -1, NULL);
 		break;
 	case JT_REVOLUTE:
+		/* x_i, y_i perpendicular to z_j: j's part of the rows is its
+		 * axis alone, so a wheel j spinning about it leaves the rows
+		 * as they are (the iteration matrix stays valid as the wheel
+		 * turns, mbd_sim.c; with the pair on j the rows turned with
+		 * it and Newton stalled every ~45 degrees of a wheel) */
 		if ((rc = add_prim(s, jt, PR_SPH, -1, -1, NULL)) == RQ_OK &&
-		    (rc = add_prim(s, jt, PR_DOT1, Z, X, NULL)) == RQ_OK)
-			rc = add_prim(s, jt, PR_DOT1, Z, Y, NULL);
+		    (rc = add_prim(s, jt, PR_DOT1, X, Z, NULL)) == RQ_OK)
+			rc = add_prim(s, jt, PR_DOT1, Y, Z, NULL);
 		break;
 	case JT_UNIVERSAL:
 		if ((rc = add_prim(s, jt, PR_SPH, -1, -1, NULL)) == RQ_OK)
@@ -1261,8 +1266,9 @@ expand_joint(mbd_system *s, mbd_joint *jt)
 		break;
 	case JT_CYLINDRICAL:
 	case JT_PRISMATIC:
-		if ((rc = add_prim(s, jt, PR_DOT1, Z, X, NULL)) == RQ_OK &&
-		    (rc = add_prim(s, jt, PR_DOT1, Z, Y, NULL)) == RQ_OK &&
+		/* the pair on i, as the revolute's */
+		if ((rc = add_prim(s, jt, PR_DOT1, X, Z, NULL)) == RQ_OK &&
+		    (rc = add_prim(s, jt, PR_DOT1, Y, Z, NULL)) == RQ_OK &&
 		    (rc = add_prim(s, jt, PR_DOT2, X, -1, NULL)) == RQ_OK)
 			rc = add_prim(s, jt, PR_DOT2, Y, -1, NULL);
 		if (rc == RQ_OK && jt->type == JT_PRISMATIC)
@@ -1524,6 +1530,7 @@ mbd_model_parse(mbd_system **out, const char *text, size_t len,
 	s->opts.rtol = 1e-6;
 	s->opts.atol = 1e-8;
 	s->opts.vatol_scale = 1;
+	s->opts.turn_jacobian = 1;
 	s->opts.linsol = MBD_LS_KLU;
 	s->opts.jacobian = MBD_JAC_ANALYTIC;
 	s->opts.max_order = 5;

@@ -25,6 +25,16 @@
 
 /* Output times k dt within this fraction of dt of t_end count as t_end. */
 #define MBD_TOUT_SLACK 1e-9
+/* Newton's convergence test: the estimated error of the iterate below
+ * this fraction of the local error tolerance (IDA's default 0.33).  The
+ * multipliers are judged by this test alone (IDASetSuppressAlg): with
+ * the turned Jacobian (below) Newton often stops after one iteration,
+ * and at 0.33 the slider-crank's reaction torque lost its power balance
+ * (1.8e-4 of the peak power against 4e-5, the check's own truncation
+ * error); at 0.1 it is back, with fewer residuals and Jacobians there
+ * and 2% more work on the vehicle. */
+#define MBD_NEWTON_COEF 0.1
+
 /* KLU's ordering code for AMD (sunlinsol_klu.h: 0 AMD, 1 COLAMD, 2 natural) */
 #define MBD_KLU_AMD 0
 
@@ -43,6 +53,9 @@ struct mbd_sim {
 	long k_out, n_out;
 	double *unwrap;
 	double *y0, *yp0, *inc, *csc;
+	double *pjac;  /* 4 per body: Euler parameters at the last Jacobian */
+	double *turn;  /* 13 per body: its turn since then (quaternion, matrix) */
+	int have_pjac;
 	mbd_stats st;
 	char idamsg[512];
 };
@@ -115,6 +128,75 @@ ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 	return 0;
 }
 
+/*
+ * A Jacobian reused over later steps, turned with the bodies.  The
+ * velocity coordinates of a body are in its own axes (w'), so its
+ * columns and rows of the iteration matrix turn with it: a wheel
+ * spinning at 21 rad/s made a Jacobian stale in 20 steps (45 degrees),
+ * Newton's contraction fell to 0.7 and every stall cost a new Jacobian
+ * and a step cut to a quarter.  For a body turned by D since the
+ * Jacobian (p = p_J (x) D), a residual that is the same under that turn
+ * (an axisymmetric wheel, loads through its axis and centre) satisfies
+ * F(S y) = S_r F(y), with S turning the body's p by (x) D and its w' by
+ * A(D)^T, S_r its p rows and rotational rows alike; so J(now) = S_r
+ * J(then) S^-1 and the solve x = S J^-1 S_r^-1 b uses the old factors.
+ * Bodies that barely turn get a turn near the identity; parts that are
+ * not symmetric only leave what staleness there was.  Newton's
+ * corrections still come from the exact residual, so the solution is
+ * what it was without the turn (to the tolerances); only the number of
+ * iterations and Jacobians changes (the vehicle: 3494 -> 2109
+ * residuals, 98 -> 22 Jacobians, with the revolute's rows of
+ * mbd_model.c, which keep a wheel's part of them still).  D comes from
+ * the bodies' states of the last residual evaluation, which is the
+ * current Newton iterate.
+ */
+static void
+turn_rhs(void *data, double *b)
+{
+	mbd_sim *sim = data;
+	int nb = sim->s->nb, k, i;
+
+	if (!sim->have_pjac)
+		return;
+	for (k = 0; k < nb; k++) {
+		const double *pj = sim->pjac + 4 * k;
+		const double *p = mbd_dae_bstate(sim->d, k)->p;
+		double c[4] = { pj[0], -pj[1], -pj[2], -pj[3] }, *D = sim->turn +
+		    13 * k, *R = D + 4, n, u[3], *bp = b + mbd_iq(k) + 3,
+		    *bw = b + mbd_iv(nb, k) + 3;
+		mbd_quat_mul(D, c, p);
+		n = sqrt(D[0] * D[0] + D[1] * D[1] + D[2] * D[2] + D[3] * D[3]);
+		for (i = 0; i < 4; i++)
+			D[i] /= n;
+		mbd_quat_to_A(R, D);
+		/* S_r^-1: p rows (x) conj(D), rotational rows A(D) */
+		c[0] = D[0];
+		for (i = 1; i < 4; i++)
+			c[i] = -D[i];
+		mbd_quat_mul(bp, bp, c);
+		m3_mul_v(u, R, bw);
+		v3_copy(bw, u);
+	}
+}
+
+static void
+turn_sol(void *data, double *x)
+{
+	mbd_sim *sim = data;
+	int nb = sim->s->nb, k;
+
+	if (!sim->have_pjac)
+		return;
+	for (k = 0; k < nb; k++) {
+		const double *D = sim->turn + 13 * k, *R = D + 4;
+		double u[3], *xp = x + mbd_iq(k) + 3, *xw = x + mbd_iv(nb, k) + 3;
+		/* S: p (x) D, w' A(D)^T */
+		mbd_quat_mul(xp, xp, D);
+		m3t_mul_v(u, R, xw);
+		v3_copy(xw, u);
+	}
+}
+
 static int
 jac_fn(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
     SUNMatrix J, void *data, N_Vector t1, N_Vector t2, N_Vector t3)
@@ -127,6 +209,12 @@ jac_fn(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
 	(void)t1;
 	(void)t2;
 	(void)t3;
+	if (sim->pjac) {
+		for (k = 0; k < sim->s->nb; k++)
+			memcpy(sim->pjac + 4 * k, y + mbd_iq((int)k) + 3,
+			    4 * sizeof *sim->pjac);
+		sim->have_pjac = 1;
+	}
 	if (sim->o.jacobian == MBD_JAC_FD) {
 		/* increments sqrt(eps) max(1, |y|, |h y'|): IDA's own rule
 		 * also takes 1/ewt = rtol |y| + atol as a floor, which at a
@@ -255,7 +343,9 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	    !(sim->yp0 = malloc((size_t)sim->n * sizeof(double))) ||
 	    !(sim->inc = malloc((size_t)sim->n * sizeof(double))) ||
 	    !(sim->csc = malloc(((size_t)mbd_dae_nnz(sim->d) + 1) *
-	    sizeof(double)))) {
+	    sizeof(double))) || (o->turn_jacobian &&
+	    (!(sim->pjac = malloc(4 * ((size_t)s->nb + 1) * sizeof(double))) ||
+	    !(sim->turn = malloc(13 * ((size_t)s->nb + 1) * sizeof(double)))))) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto fail;
 	}
@@ -318,6 +408,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	CHECK(IDASetUserData(sim->ida, sim), "IDASetUserData");
 	CHECK(IDASetId(sim->ida, sim->id), "IDASetId");
 	CHECK(IDASetSuppressAlg(sim->ida, SUNTRUE), "IDASetSuppressAlg");
+	CHECK(IDASetNonlinConvCoef(sim->ida, MBD_NEWTON_COEF),
+	    "IDASetNonlinConvCoef");
 	CHECK(IDASetMaxOrd(sim->ida, o->max_order), "IDASetMaxOrd");
 	CHECK(IDASetStopTime(sim->ida, o->t_end), "IDASetStopTime");
 	if (o->h_max > 0)
@@ -357,6 +449,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 		    "solver failed", o->linsol == MBD_LS_KLU ? "KLU" : "dense");
 		goto fail;
 	}
+	if (sim->pjac)
+		mbd_ls_set_transform(sim->LS, turn_rhs, turn_sol, sim);
 	CHECK(IDASetLinearSolver(sim->ida, sim->LS, sim->A),
 	    "IDASetLinearSolver");
 	CHECK(IDASetJacFn(sim->ida, jac_fn), "IDASetJacFn");
@@ -396,6 +490,8 @@ mbd_sim_free(mbd_sim *sim)
 	free(sim->yp0);
 	free(sim->inc);
 	free(sim->csc);
+	free(sim->pjac);
+	free(sim->turn);
 	free(sim);
 }
 

@@ -11,6 +11,12 @@
  *   fixed       a welded body at rest: reaction force and torque
  *   ground      the same, welded to the ground where it starts
  *   distance    a spherical pendulum: the length holds, energy is kept
+ *   revolute    a gyroscope in steady precession: a rotor spinning at
+ *               100 rad/s on an arm pivoted at one end, its axis
+ *               horizontal, turns about the vertical at M g l / (J_a w)
+ *               (exact for a horizontal axis), with and without the
+ *               turned Jacobian of mbd_sim.c (same answer, fewer
+ *               Jacobians and Newton iterations)
  * and the IDA driver: rows at the output step, the end time, stats.
  */
 #include <stdio.h>
@@ -28,6 +34,9 @@ typedef struct run {
 	double v[MAXROWS][8];
 	mbd_stats st;
 } run;
+
+/* mbd_opts.turn_jacobian for simulate */
+static int turn_jacobian = 1;
 
 /* Runs model text with the channels of pattern; 0 ok. */
 static int
@@ -53,6 +62,7 @@ simulate(const char *text, const char *pattern, run *r)
 	}
 	r->nch = (size_t)n;
 	o = mbd_system_opts(s);
+	o.turn_jacobian = turn_jacobian;
 	if (mbd_sim_new(&sim, s, &o, idx, r->nch, &e) != RQ_OK) {
 		printf("# %s\n", e.msg);
 		mbd_system_free(s);
@@ -341,6 +351,63 @@ test_distance(void)
 	    r.st.steps, r.st.res_evals, r.st.jac_evals, r.st.unknowns);
 }
 
+/* the arm (0.1 kg at 0.1 m) and the rotor (1 kg at 0.2 m, J_a 0.02) both
+ * yaw at W = M g l / (J_a w) = (1 0.2 + 0.1 0.1) 9.81 / (0.02 100) */
+#define GYRO_W (2.0601 / 2.0)
+static const char gyro[] =
+    "[model]\ngravity = 0 0 -9.81\n"
+    "[solver]\nt_end = 1\ndt_out = 0.01\nrtol = 1e-8\natol = 1e-10\n"
+    "[ground]\nmarker.o = 0 0 0\n"
+    "[body arm]\nmass = 0.1\ninertia = 1e-4 1e-3 1e-3\n"
+    "position = 0.1 0 0\nvelocity = 0 0.103005 0\n"
+    "angular_velocity = 0 0 1.03005\n"
+    "marker.pivot = -0.1 0 0\nmarker.axle = 0.1 0 0 ydeg 90\n"
+    "[body rotor]\nmass = 1\ninertia = 0.02 0.01 0.01\n"
+    "position = 0.2 0 0\nvelocity = 0 0.20601 0\n"
+    "angular_velocity = 100 0 1.03005\n"
+    "marker.axle = 0 0 0 ydeg 90\n"
+    "[joint pivot]\ntype = spherical\ni = ground.o\nj = arm.pivot\n"
+    "[joint axle]\ntype = revolute\ni = arm.axle\nj = rotor.axle\n";
+
+static void
+test_gyro(void)
+{
+	static run r[2];
+	double wz[2] = { 0, 0 }, wy[2] = { 0, 0 }, d = 0;
+	int k, m;
+
+	for (m = 0; m < 2; m++) {
+		turn_jacobian = 1 - m;
+		if (!OK(simulate(gyro, "rotor.x,rotor.y,rotor.z", &r[m]) == 0,
+		    "gyroscope, turned Jacobian %s", m ? "off" : "on"))
+			return;
+		for (k = 0; k < r[m].nrow; k++) {
+			double yaw = atan2(r[m].v[k][1], r[m].v[k][0]);
+			wz[m] = fmax(wz[m], fabs(r[m].v[k][2]));
+			wy[m] = fmax(wy[m], fabs(remainder(yaw - GYRO_W *
+			    r[m].t[k], 2 * MBD_PI)));
+		}
+	}
+	turn_jacobian = 1;
+	for (k = 0; k < r[0].nrow && k < r[1].nrow; k++)
+		for (m = 0; m < 3; m++)
+			d = fmax(d, fabs(r[0].v[k][m] - r[1].v[k][m]));
+	for (m = 0; m < 2; m++) {
+		OK(wz[m] < 1e-7 && wy[m] < 1e-7, "revolute: the gyroscope "
+		    "precesses at M g l / (J_a w), axis level (turned Jacobian "
+		    "%s: height %.2g m, yaw %.2g rad)", m ? "off" : "on", wz[m],
+		    wy[m]);
+	}
+	OK(r[0].nrow == r[1].nrow && d < 1e-7, "the turned Jacobian changes "
+	    "the rotor's path by %.2g m (< 1e-7)", d);
+	OK(5 * r[0].st.jac_evals <= r[1].st.jac_evals &&
+	    2 * r[0].st.res_evals <= r[1].st.res_evals, "the turned Jacobian: "
+	    "5x fewer Jacobians, 2x fewer residuals: %ld "
+	    "Jacobians, %ld residuals (not turned: %ld, %ld)",
+	    r[0].st.jac_evals, r[0].st.res_evals, r[1].st.jac_evals,
+	    r[1].st.res_evals);
+}
+
 int
 main(void)
 {
@@ -352,5 +419,6 @@ main(void)
 	test_fixed();
 	test_ground();
 	test_distance();
+	test_gyro();
 	return tap_done();
 }
