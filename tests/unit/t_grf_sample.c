@@ -286,18 +286,26 @@ typedef struct peer_case {
 static void
 test_mean_sklearn(peer_case *pc, int npc)
 {
-	char cmd[4096], path[64];
+	char cmd[4096], path[4200], dir[4096];
+	const char *tmp = getenv("TMPDIR");
 	size_t len, got = 0, total = 0, i;
 	double *pk;
 	FILE *fp;
 	rq_err e;
 	int c, st;
 
+	/* the models for the peer in a directory of their own */
+	snprintf(dir, sizeof dir, "%s/t_grf_sample.XXXXXX", tmp && *tmp ? tmp :
+	    "/tmp");
+	if (!mkdtemp(dir)) {
+		OK(0, "a temporary directory for the peer's models");
+		return;
+	}
 	len = (size_t)snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/tests/peer/"
 	    "grf_sample_peer.py", TOP);
 	for (c = 0; c < npc; c++) {
 		grf_grid *g = &pc[c].g;
-		snprintf(path, sizeof path, "peer_%d.grf", c);
+		snprintf(path, sizeof path, "%s/peer_%d.grf", dir, c);
 		fp = fopen(path, "w");
 		grf_model_write(fp, &pc[c].m, &e);
 		fclose(fp);
@@ -315,6 +323,11 @@ test_mean_sklearn(peer_case *pc, int npc)
 	while (fp && got < total && fscanf(fp, "%lf", &pk[got]) == 1)
 		got++;
 	st = fp ? pclose(fp) : -1;
+	for (c = 0; c < npc; c++) {
+		snprintf(path, sizeof path, "%s/peer_%d.grf", dir, c);
+		remove(path);
+	}
+	remove(dir);
 	if (st != 0 || got != total) {
 		tap_skip("scikit-learn peer not available (python3-sklearn)");
 		free(pk);
