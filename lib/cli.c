@@ -89,10 +89,15 @@ cli_init(char **argv)
 	atexit(remove_pending);
 }
 
+/* OpenBLAS's, when the program loaded it (weak: NULL otherwise) */
+extern int openblas_get_num_threads(void) __attribute__((weak));
+
 void
 cli_blas_serial(char **argv)
 {
-	if (getenv("OPENBLAS_NUM_THREADS"))
+	/* a program that does not load OpenBLAS (road-to-rgr, ens-stats)
+	 * starts once (loading it costs about 8 ms) */
+	if (!openblas_get_num_threads || getenv("OPENBLAS_NUM_THREADS"))
 		return;
 	if (setenv("OPENBLAS_NUM_THREADS", "1", 1) != 0)
 		return;

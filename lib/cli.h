@@ -62,9 +62,10 @@ void cli_init(char **argv);
  * own threading changes the order of floating-point sums).  OpenBLAS
  * reads OPENBLAS_NUM_THREADS when it is loaded, before main, so when the
  * variable is unset this sets it to 1 and re-executes the program (once;
- * if that fails the program goes on as it is).  Every program links
- * OpenBLAS, whose idle thread pool would otherwise spin beside the
- * work; cli_init calls this. */
+ * if that fails the program goes on as it is).  OpenBLAS's idle thread
+ * pool would otherwise spin beside the work.  Programs that do not load
+ * OpenBLAS (linked --as-needed: road-to-rgr, ens-stats, mbd-run) start
+ * once.  cli_init calls this. */
 void cli_blas_serial(char **argv);
 
 /* The program name given to cli_init. */

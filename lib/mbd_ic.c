@@ -4,8 +4,9 @@
  *
  *  1. assembly: Gauss-Newton on Phi(q, t0) = 0 from the pose of the
  *     model, each step the minimum-norm least-squares correction in the
- *     velocity coordinates (LAPACK dgelsd, which tolerates the rank
- *     deficiency of redundant constraints);
+ *     velocity coordinates (through an orthonormal basis of the rows of
+ *     Phi_x, which tolerates the rank deficiency of redundant
+ *     constraints);
  *  2. redundancy: rows of Phi_x that are linear combinations of earlier
  *     rows (modified Gram-Schmidt with re-orthogonalisation, in model
  *     order, so the later duplicate of a constraint is the one dropped)
@@ -17,19 +18,16 @@
  *  4. accelerations and multipliers from the augmented system
  *     [M Phi_x^T; Phi_x 0] [v'; lambda] = [Q - gyro; -d/dt(Phi_x v + Phi_t)]
  *     by its Schur complement Phi_x M^-1 Phi_x^T (Cholesky); mu = 0.
- * Dense linear algebra: done once per run.
+ * Dense linear algebra, done once per run, written here (small systems:
+ * mbd-run loads no LAPACK, and so starts in a third of the time).
  */
 #include "mbd_int.h"
 
-#include <lapacke.h>
 #include <stdlib.h>
 
 /* Assembly converges when max |Phi| falls below this (m, or a cosine). */
 #define MBD_ASSEMBLY_TOL 1e-12
 #define MBD_ASSEMBLY_MAXIT 50
-/* Singular values below this fraction of the largest are zero in the
- * assembly least-squares steps. */
-#define MBD_ASSEMBLY_RCOND 1e-10
 /* A constraint row whose part orthogonal to the earlier rows is below
  * this fraction of its length is redundant. */
 #define MBD_RANK_TOL 1e-8
@@ -106,6 +104,178 @@ eval_rows(const mbd_system *s, const mbd_bstate *bs, double t, int kept_only,
 	return m;
 }
 
+/* ---- dense linear algebra ------------------------------------------------ */
+
+/* Modified Gram-Schmidt over the rows of J (m x n, column-major, ld
+ * rows), in order, each twice (re-orthogonalisation): basis (r x n, a
+ * row each) spans them, C (m x m, column-major) holds row i's
+ * coefficients on the basis (J = C basis), kept[i] the basis vector row
+ * i added or -1 when its part orthogonal to the earlier rows is below
+ * MBD_RANK_TOL of its length.  Returns the rank r. */
+static int
+row_basis(int m, int n, const double *J, int ld, double *basis, double *C,
+    int *kept, double *v)
+{
+	int i, k, q, pass, r = 0;
+
+	memset(C, 0, (size_t)m * (size_t)m * sizeof *C);
+	for (i = 0; i < m; i++) {
+		double n0 = 0, nv = 0;
+		for (k = 0; k < n; k++) {
+			v[k] = J[(size_t)k * (size_t)ld + (size_t)i];
+			n0 += v[k] * v[k];
+		}
+		n0 = sqrt(n0);
+		for (pass = 0; pass < 2; pass++)
+			for (q = 0; q < r; q++) {
+				const double *bq = basis + (size_t)q * (size_t)n;
+				double dp = 0;
+				for (k = 0; k < n; k++)
+					dp += bq[k] * v[k];
+				for (k = 0; k < n; k++)
+					v[k] -= dp * bq[k];
+				C[(size_t)q * (size_t)m + (size_t)i] += dp;
+			}
+		for (k = 0; k < n; k++)
+			nv += v[k] * v[k];
+		nv = sqrt(nv);
+		if (n0 > 0 && nv > MBD_RANK_TOL * n0) {
+			double *bq = basis + (size_t)r * (size_t)n;
+			for (k = 0; k < n; k++)
+				bq[k] = v[k] / nv;
+			C[(size_t)r * (size_t)m + (size_t)i] = nv;
+			kept[i] = r++;
+		} else {
+			kept[i] = -1;
+		}
+	}
+	return r;
+}
+
+/* z = argmin |C z - b| for C (m x r, column-major, full column rank),
+ * by Householder QR in place (C and b are overwritten). */
+static void
+lsq_qr(int m, int r, double *C, double *b, double *z)
+{
+	int j, i, k;
+
+	for (j = 0; j < r; j++) {
+		double *cj = C + (size_t)j * (size_t)m, nrm = 0, alpha, vtv;
+		for (i = j; i < m; i++)
+			nrm += cj[i] * cj[i];
+		nrm = sqrt(nrm);
+		alpha = cj[j] > 0 ? -nrm : nrm;
+		/* v = c - alpha e_j, stored over c[j..m) */
+		cj[j] -= alpha;
+		vtv = 0;
+		for (i = j; i < m; i++)
+			vtv += cj[i] * cj[i];
+		if (vtv > 0) {
+			for (k = j + 1; k < r; k++) {
+				double *ck = C + (size_t)k * (size_t)m, d = 0;
+				for (i = j; i < m; i++)
+					d += cj[i] * ck[i];
+				d *= 2 / vtv;
+				for (i = j; i < m; i++)
+					ck[i] -= d * cj[i];
+			}
+			{
+				double d = 0;
+				for (i = j; i < m; i++)
+					d += cj[i] * b[i];
+				d *= 2 / vtv;
+				for (i = j; i < m; i++)
+					b[i] -= d * cj[i];
+			}
+		}
+		z[j] = alpha; /* R's diagonal, for the back substitution */
+	}
+	for (j = r - 1; j >= 0; j--) {
+		double t = b[j];
+		for (k = j + 1; k < r; k++)
+			t -= C[(size_t)k * (size_t)m + (size_t)j] * z[k];
+		z[j] = t / z[j];
+	}
+}
+
+int
+mbd_ic_lsq(int m, int n, const double *J, int ld, const double *b, double *x)
+{
+	double *basis = malloc(((size_t)m * (size_t)n + 1) * sizeof *basis);
+	double *C = malloc(((size_t)m * (size_t)m + 1) * sizeof *C);
+	double *v = malloc(((size_t)n + 1) * sizeof *v);
+	double *bb = malloc(((size_t)m + 1) * sizeof *bb);
+	double *z = malloc(((size_t)m + 1) * sizeof *z);
+	int *kept = malloc(((size_t)m + 1) * sizeof *kept);
+	int r = -1, k, c;
+
+	if (basis && C && v && bb && z && kept) {
+		memcpy(bb, b, (size_t)m * sizeof *bb);
+		r = row_basis(m, n, J, ld, basis, C, kept, v);
+		lsq_qr(m, r, C, bb, z);
+		for (k = 0; k < n; k++) {
+			x[k] = 0;
+			for (c = 0; c < r; c++)
+				x[k] += z[c] * basis[(size_t)c * (size_t)n + (size_t)k];
+		}
+	}
+	free(basis);
+	free(C);
+	free(v);
+	free(bb);
+	free(z);
+	free(kept);
+	return r;
+}
+
+/* Cholesky factor of the symmetric positive definite A (n x n,
+ * column-major; the lower triangle is read and overwritten by L).
+ * Returns -1 when A is not positive definite. */
+static int
+chol(int n, double *A)
+{
+	int j, k, i;
+
+	for (j = 0; j < n; j++) {
+		double d = A[(size_t)j * (size_t)n + (size_t)j];
+		for (k = 0; k < j; k++)
+			d -= A[(size_t)k * (size_t)n + (size_t)j] *
+			    A[(size_t)k * (size_t)n + (size_t)j];
+		if (!(d > 0) || !isfinite(d))
+			return -1;
+		d = sqrt(d);
+		A[(size_t)j * (size_t)n + (size_t)j] = d;
+		for (i = j + 1; i < n; i++) {
+			double t = A[(size_t)j * (size_t)n + (size_t)i];
+			for (k = 0; k < j; k++)
+				t -= A[(size_t)k * (size_t)n + (size_t)i] *
+				    A[(size_t)k * (size_t)n + (size_t)j];
+			A[(size_t)j * (size_t)n + (size_t)i] = t / d;
+		}
+	}
+	return 0;
+}
+
+/* x <- (L L^T)^-1 x for the factor of chol. */
+static void
+chol_solve(int n, const double *L, double *x)
+{
+	int i, k;
+
+	for (i = 0; i < n; i++) {
+		double t = x[i];
+		for (k = 0; k < i; k++)
+			t -= L[(size_t)k * (size_t)n + (size_t)i] * x[k];
+		x[i] = t / L[(size_t)i * (size_t)n + (size_t)i];
+	}
+	for (i = n - 1; i >= 0; i--) {
+		double t = x[i];
+		for (k = i + 1; k < n; k++)
+			t -= L[(size_t)i * (size_t)n + (size_t)k] * x[k];
+		x[i] = t / L[(size_t)i * (size_t)n + (size_t)i];
+	}
+}
+
 /* The joint owning constraint row `row`. */
 static const char *
 row_joint(const mbd_system *s, int row)
@@ -122,11 +292,11 @@ int
 mbd_ic_assemble(mbd_system *s, double t0, double *q, int *iters,
     double *moved, rq_err *e)
 {
-	int m = s->nrow, n = 6 * s->nb, ld = m > n ? m : n, it, b, rank, i, k;
-	double *phi = NULL, *J = NULL, *rhs = NULL, *sv = NULL, *basis = NULL;
-	double *v = NULL, total = 0;
+	int m = s->nrow, n = 6 * s->nb, ld = m, it, b, i, k;
+	double *phi = NULL, *J = NULL, *rhs = NULL, *basis = NULL;
+	double *v = NULL, *C = NULL, total = 0;
 	mbd_bstate *bs = NULL;
-	int rc = RQ_OK, nbasis = 0;
+	int rc = RQ_OK;
 
 	*iters = 0;
 	*moved = 0;
@@ -137,19 +307,18 @@ mbd_ic_assemble(mbd_system *s, double t0, double *q, int *iters,
 	}
 	phi = malloc((size_t)m * sizeof *phi);
 	J = malloc((size_t)ld * (size_t)(n ? n : 1) * sizeof *J);
-	rhs = malloc((size_t)ld * sizeof *rhs);
-	sv = malloc((size_t)(ld + 1) * sizeof *sv);
+	rhs = malloc((size_t)m * sizeof *rhs);
+	C = malloc((size_t)m * (size_t)m * sizeof *C);
 	bs = calloc((size_t)s->nb + 1, sizeof *bs);
 	basis = malloc((size_t)m * (size_t)(n ? n : 1) * sizeof *basis);
 	v = malloc((size_t)(n ? n : 1) * sizeof *v);
-	if (!phi || !J || !rhs || !sv || !bs || !basis || !v) {
+	if (!phi || !J || !rhs || !C || !bs || !basis || !v) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
 	for (it = 0;; it++) {
 		double worst = 0, step = 0;
 		int wrow = 0;
-		lapack_int info, lrank;
 		states_from_q(s, q, NULL, bs);
 		eval_rows(s, bs, t0, 0, phi, NULL, NULL, J, ld);
 		for (i = 0; i < m; i++)
@@ -167,22 +336,19 @@ mbd_ic_assemble(mbd_system *s, double t0, double *q, int *iters,
 			    row_joint(s, wrow), worst);
 			goto out;
 		}
-		for (i = 0; i < ld; i++)
-			rhs[i] = i < m ? -phi[i] : 0;
-		info = LAPACKE_dgelsd(LAPACK_COL_MAJOR, m, n, 1, J, ld, rhs, ld,
-		    sv, MBD_ASSEMBLY_RCOND, &lrank);
-		if (info != 0) {
-			rc = rq_err_set(e, RQ_ECOMPUTE, "assembly: LAPACKE_dgelsd "
-			    "failed (info %d)", (int)info);
+		for (i = 0; i < m; i++)
+			rhs[i] = -phi[i];
+		if (mbd_ic_lsq(m, n, J, ld, rhs, v) < 0) {
+			rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 			goto out;
 		}
 		for (b = 0; b < s->nb; b++) {
 			double *qb = q + 7 * b;
-			v3_axpy(qb, 1, rhs + 6 * b);
-			mbd_quat_rotate(qb + 3, rhs + 6 * b + 3);
+			v3_axpy(qb, 1, v + 6 * b);
+			mbd_quat_rotate(qb + 3, v + 6 * b + 3);
 		}
 		for (i = 0; i < n; i++)
-			step = fmax(step, fabs(rhs[i]));
+			step = fmax(step, fabs(v[i]));
 		total += step;
 		*iters = it + 1;
 	}
@@ -194,47 +360,17 @@ mbd_ic_assemble(mbd_system *s, double t0, double *q, int *iters,
 		for (k = 0; k < 4; k++)
 			pb[k] /= nn;
 	}
-	/* redundant rows: Gram-Schmidt over the rows in order */
+	/* redundant rows: the rows in order that add nothing to the
+	 * earlier ones */
 	states_from_q(s, q, NULL, bs);
 	eval_rows(s, bs, t0, 0, phi, NULL, NULL, J, ld);
-	rank = 0;
-	for (i = 0; i < m; i++) {
-		double n0 = 0, nv = 0;
-		int pass, qq;
-		for (k = 0; k < n; k++) {
-			v[k] = J[(size_t)k * (size_t)ld + (size_t)i];
-			n0 += v[k] * v[k];
-		}
-		n0 = sqrt(n0);
-		for (pass = 0; pass < 2; pass++)
-			for (qq = 0; qq < nbasis; qq++) {
-				const double *bq = basis + (size_t)qq * (size_t)n;
-				double dp = 0;
-				for (k = 0; k < n; k++)
-					dp += bq[k] * v[k];
-				for (k = 0; k < n; k++)
-					v[k] -= dp * bq[k];
-			}
-		for (k = 0; k < n; k++)
-			nv += v[k] * v[k];
-		nv = sqrt(nv);
-		if (n0 > 0 && nv > MBD_RANK_TOL * n0) {
-			double *bq = basis + (size_t)nbasis * (size_t)n;
-			for (k = 0; k < n; k++)
-				bq[k] = v[k] / nv;
-			nbasis++;
-			s->kept[i] = rank++;
-		} else {
-			s->kept[i] = -1;
-		}
-	}
-	s->nkept = rank;
+	s->nkept = row_basis(m, n, J, ld, basis, C, s->kept, v);
 	s->redundant_known = 1;
 out:
 	free(phi);
 	free(J);
 	free(rhs);
-	free(sv);
+	free(C);
 	free(bs);
 	free(basis);
 	free(v);
@@ -282,7 +418,6 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 	double *sa = NULL, *sd = NULL;
 	mbd_bstate *bs = NULL, ground;
 	int rc = RQ_OK;
-	lapack_int info;
 
 	J = calloc((size_t)(mk ? mk : 1) * (size_t)(n ? n : 1), sizeof *J);
 	vel = calloc((size_t)mk + 1, sizeof *vel);
@@ -312,18 +447,19 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 		for (k = 0; k < 3; k++)
 			Mi[6 * k + k] = 1 / bd->m;
 		memcpy(Jc, bd->J, sizeof Jc);
-		info = LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'U', 3, Jc, 3);
-		if (info == 0)
-			info = LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'U', 3, Jc, 3);
-		if (info != 0) {
+		if (chol(3, Jc) != 0) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "body '%s': the inertia "
 			    "tensor is not positive definite", bd->name);
 			goto out;
 		}
-		for (k = 0; k < 3; k++)
-			for (a = 0; a < 3; a++)
-				Mi[6 * (3 + k) + 3 + a] = k <= a ? Jc[3 * k + a] :
-				    Jc[3 * a + k];
+		/* J^-1 by columns (J symmetric: row- or column-major alike) */
+		for (a = 0; a < 3; a++) {
+			double col[3] = { 0, 0, 0 };
+			col[a] = 1;
+			chol_solve(3, Jc, col);
+			for (k = 0; k < 3; k++)
+				Mi[6 * (3 + k) + 3 + a] = col[k];
+		}
 	}
 	/* given velocities in velocity coordinates */
 	states_from_q(s, q, NULL, bs);
@@ -337,13 +473,13 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 		eval_rows(s, bs, t0, 1, NULL, vel, NULL, J, mk);
 		schur(s, J, mk, Minv, S);
 		memcpy(x, vel, (size_t)mk * sizeof *x);
-		info = LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', mk, 1, S, mk, x, mk);
-		if (info != 0) {
+		if (chol(mk, S) != 0) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "velocity projection: the "
-			    "constraints are singular at the initial pose "
-			    "(LAPACKE_dposv info %d)", (int)info);
+			    "constraints are singular at the initial pose (their "
+			    "Schur complement is not positive definite)");
 			goto out;
 		}
+		chol_solve(mk, S, x);
 		for (k = 0; k < n; k++) {
 			rhs[k] = 0;
 			for (a = 0; a < mk; a++)
@@ -408,13 +544,13 @@ mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,
 			for (k = 0; k < n; k++)
 				x[a] += J[(size_t)k * (size_t)mk + (size_t)a] * vd[k];
 		}
-		info = LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', mk, 1, S, mk, x, mk);
-		if (info != 0) {
+		if (chol(mk, S) != 0) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "initial accelerations: "
-			    "the constraints are singular (LAPACKE_dposv info %d)",
-			    (int)info);
+			    "the constraints are singular (their Schur complement "
+			    "is not positive definite)");
 			goto out;
 		}
+		chol_solve(mk, S, x);
 		for (k = 0; k < n; k++)
 			for (a = 0; a < mk; a++)
 				rhs[k] -= J[(size_t)k * (size_t)mk + (size_t)a] * x[a];

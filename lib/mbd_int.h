@@ -313,6 +313,13 @@ void mbd_dae_violation(mbd_dae *d, double t, const double *y,
  * solves for accelerations and multipliers.  q (7 per body) holds the
  * pose: mbd_ic_assemble corrects it and sets s->kept; mbd_ic_finish then
  * fills y0, yp0 (size mbd_neq for the kept rows). */
+/* The minimum-norm least-squares solution x (n) of J x = b, J m x n
+ * column-major with ld rows, whatever its rank: through an orthonormal
+ * basis of J's rows (modified Gram-Schmidt in row order, twice; a row
+ * adding less than 1e-8 of its length is dependent) and Householder QR
+ * of the rows' coefficients.  Returns the rank, -1 out of memory. */
+int mbd_ic_lsq(int m, int n, const double *J, int ld, const double *b,
+    double *x);
 int mbd_ic_assemble(mbd_system *s, double t0, double *q, int *iters,
     double *moved, rq_err *e);
 int mbd_ic_finish(mbd_system *s, double t0, const double *q, double *y0,

@@ -3,8 +3,11 @@
  * section and key; bodies placed relative to markers of other bodies;
  * markers shifted to the centre of mass; curves inline and from CSV;
  * defaults; channel names, aliases and selection; assembly from an
- * approximate pose, a model that cannot assemble, redundant rows.
+ * approximate pose, a model that cannot assemble, redundant rows; the
+ * assembly's minimum-norm least squares (mbd_ic_lsq) against LAPACK's
+ * dgelsd.
  */
+#include <lapacke.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -350,9 +353,102 @@ test_mutations(void)
 	free(buf);
 }
 
+/* mbd_ic_lsq against LAPACK's SVD-based minimum-norm least squares on
+ * full-rank, wide, rank-deficient (rows that are combinations of
+ * others, consistent or not) and badly scaled matrices */
+static void
+test_lsq(void)
+{
+	static const struct { int m, n, rank; double scale; const char *what; }
+	    cs[] = {
+		{ 8, 5, 5, 1, "tall, full rank" },
+		{ 4, 9, 4, 1, "wide, full rank" },
+		{ 7, 6, 4, 1, "7 x 6 of rank 4 (3 rows combinations)" },
+		{ 12, 30, 9, 1, "12 x 30 of rank 9" },
+		{ 9, 9, 6, 1e3, "9 x 9 of rank 6, rows scaled 1e-3 .. 1e3" },
+	};
+	unsigned long st = 12345;
+	size_t c;
+	int i, j, k, pass;
+
+	for (c = 0; c < sizeof cs / sizeof cs[0]; c++) {
+		int m = cs[c].m, n = cs[c].n, r = cs[c].rank, ld = m + n;
+		double *A = calloc((size_t)ld * (size_t)n, sizeof *A);
+		double *B = calloc((size_t)ld * (size_t)n, sizeof *B);
+		double *L = calloc((size_t)r * (size_t)n, sizeof *L);
+		double *b = calloc((size_t)ld, sizeof *b), *x = calloc((size_t)n,
+		    sizeof *x), *y = calloc((size_t)ld, sizeof *y);
+		double *sv = calloc((size_t)ld, sizeof *sv), d, nx;
+		lapack_int rank;
+		int got;
+
+		/* A = W L: r independent rows L, m rows their combinations
+		 * (the first r rows L itself), then scaled */
+		for (k = 0; k < r * n; k++) {
+			st = st * 6364136223846793005UL + 1442695040888963407UL;
+			L[k] = (double)(st >> 11) / 9007199254740992.0 - 0.5;
+		}
+		for (i = 0; i < m; i++)
+			for (k = 0; k < r; k++) {
+				double w = i < r ? (i == k) : 0;
+				if (i >= r) {
+					st = st * 6364136223846793005UL +
+					    1442695040888963407UL;
+					w = (double)(st >> 11) / 9007199254740992.0 - 0.5;
+				}
+				for (j = 0; j < n; j++)
+					A[(size_t)j * (size_t)ld + (size_t)i] +=
+					    w * L[(size_t)k * (size_t)n + (size_t)j];
+			}
+		for (i = 0; i < m; i++) {
+			double sc = pow(cs[c].scale, 2.0 * i / (m - 1) - 1);
+			for (j = 0; j < n; j++)
+				A[(size_t)j * (size_t)ld + (size_t)i] *= sc;
+		}
+		for (pass = 0; pass < 2; pass++) {
+			/* pass 0: b = A x0 (consistent); 1: any b */
+			for (i = 0; i < m; i++) {
+				st = st * 6364136223846793005UL + 1442695040888963407UL;
+				b[i] = (double)(st >> 11) / 9007199254740992.0 - 0.5;
+			}
+			if (pass == 0)
+				for (i = 0; i < m; i++) {
+					double t = 0;
+					for (j = 0; j < n; j++)
+						t += A[(size_t)j * (size_t)ld + (size_t)i] *
+						    (j + 1.0) / n;
+					b[i] = t;
+				}
+			got = mbd_ic_lsq(m, n, A, ld, b, x);
+			memcpy(B, A, (size_t)ld * (size_t)n * sizeof *B);
+			memset(y, 0, (size_t)ld * sizeof *y);
+			memcpy(y, b, (size_t)m * sizeof *y);
+			LAPACKE_dgelsd(LAPACK_COL_MAJOR, m, n, 1, B, ld, y, ld, sv,
+			    1e-10, &rank);
+			d = nx = 0;
+			for (j = 0; j < n; j++) {
+				d = fmax(d, fabs(x[j] - y[j]));
+				nx = fmax(nx, fabs(y[j]));
+			}
+			OK(got == r && rank == r && d <= 1e-10 * nx, "lsq %s, %s: "
+			    "rank %d (dgelsd %d), minimum-norm solution = dgelsd's "
+			    "to %.2g relative", cs[c].what, pass ? "any b" :
+			    "consistent b", got, (int)rank, d / nx);
+		}
+		free(A);
+		free(B);
+		free(L);
+		free(b);
+		free(x);
+		free(y);
+		free(sv);
+	}
+}
+
 int
 main(void)
 {
+	test_lsq();
 	test_mutations();
 	test_errors();
 	test_placement();
