@@ -45,8 +45,8 @@ endif
 ALL_CFLAGS = -std=c11 $(OPT) $(WARN) -D_POSIX_C_SOURCE=200809L -pthread \
              -DRQ_VERSION='"$(VERSION)"' -Ilib -I/usr/include/suitesparse \
              $(PKG_CFLAGS) $(SANFLAGS) $(CFLAGS)
-# --as-needed: a program records only the libraries it calls (road-to-rgr
-# and ens-stats neither load OpenBLAS nor re-execute for it, cli.c)
+# --as-needed: a program records only the libraries it calls (road-to-rgr,
+# ens-stats and mbd-run neither load OpenBLAS nor re-execute for it, cli.c)
 ALL_LDFLAGS = -Wl,--as-needed $(SANFLAGS) $(LDFLAGS)
 LIBS    = $(PKG_LIBS) -lcsv $(SUNDIALS_LIBS) -lm -pthread
 

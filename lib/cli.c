@@ -95,8 +95,8 @@ extern int openblas_get_num_threads(void) __attribute__((weak));
 void
 cli_blas_serial(char **argv)
 {
-	/* a program that does not load OpenBLAS (road-to-rgr, ens-stats)
-	 * starts once (loading it costs about 8 ms) */
+	/* a program that does not load OpenBLAS (road-to-rgr, ens-stats,
+	 * mbd-run) starts once (loading it costs about 8 ms) */
 	if (!openblas_get_num_threads || getenv("OPENBLAS_NUM_THREADS"))
 		return;
 	if (setenv("OPENBLAS_NUM_THREADS", "1", 1) != 0)
