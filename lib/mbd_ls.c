@@ -118,6 +118,47 @@ to_rows(long n, SuiteSparse_long *p, SuiteSparse_long *i, double *x, ls_lu *f)
 	memcpy(x, f->Rx, (size_t)nz * sizeof *x);
 }
 
+/* Makes the index and value arrays *i, *x hold at least need entries
+ * (their contents are not kept); 0, or -1 out of memory. */
+static int
+grow(SuiteSparse_long **i, double **x, long *cap, long need)
+{
+	if (need <= *cap && *i && *x)
+		return 0;
+	free(*i);
+	free(*x);
+	*i = malloc((size_t)need * sizeof **i);
+	*x = malloc((size_t)need * sizeof **x);
+	*cap = *i && *x ? need : 0;
+	return *cap ? 0 : -1;
+}
+
+/* Takes the diagonal out of the CSC matrix (p, i, x) of order n, keeping
+ * the order of the other entries of each column: into d (n) if not
+ * NULL (0 where a column has none), else dropped. */
+static void
+split_diag(long n, SuiteSparse_long *p, SuiteSparse_long *i, double *x,
+    double *d)
+{
+	long k, q, e;
+
+	for (k = 0, q = 0; k < n; k++) {
+		e = p[k];
+		p[k] = q;
+		if (d)
+			d[k] = 0;
+		for (; e < p[k + 1]; e++)
+			if (i[e] == k) {
+				if (d)
+					d[k] = x[e];
+			} else {
+				i[q] = i[e];
+				x[q++] = x[e];
+			}
+	}
+	p[n] = q;
+}
+
 /* Extracts the KLU factors into c->lu (c->lu.ok = 0 when that fails: the
  * solves then go through KLU). */
 static void
@@ -127,35 +168,15 @@ lu_extract(ls_content *c)
 	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
 	klu_l_symbolic *Sy = SUNLinSol_KLUGetSymbolic(c->inner);
 	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
-	long n = c->n, k, p, q;
+	long n = c->n;
 
 	f->ok = 0;
 	if (!N || !Sy || !Cm || Sy->nblocks != 1 || N->nzoff != 0)
 		return;
-	if (N->lnz > f->cap_l) {
-		free(f->Li);
-		free(f->Lx);
-		f->Li = malloc((size_t)N->lnz * sizeof *f->Li);
-		f->Lx = malloc((size_t)N->lnz * sizeof *f->Lx);
-		f->cap_l = f->Li && f->Lx ? N->lnz : 0;
-	}
-	if (N->unz > f->cap_u) {
-		free(f->Ui);
-		free(f->Ux);
-		f->Ui = malloc((size_t)N->unz * sizeof *f->Ui);
-		f->Ux = malloc((size_t)N->unz * sizeof *f->Ux);
-		f->cap_u = f->Ui && f->Ux ? N->unz : 0;
-	}
-	if (f->cap_l < N->lnz || f->cap_u < N->unz)
+	if (grow(&f->Li, &f->Lx, &f->cap_l, N->lnz) ||
+	    grow(&f->Ui, &f->Ux, &f->cap_u, N->unz) ||
+	    grow(&f->Ri, &f->Rx, &f->cap_r, N->lnz > N->unz ? N->lnz : N->unz))
 		return;
-	if (!f->Ri || f->cap_r < (N->lnz > N->unz ? N->lnz : N->unz)) {
-		long m = N->lnz > N->unz ? N->lnz : N->unz;
-		free(f->Ri);
-		free(f->Rx);
-		f->Ri = malloc((size_t)m * sizeof *f->Ri);
-		f->Rx = malloc((size_t)m * sizeof *f->Rx);
-		f->cap_r = f->Ri && f->Rx ? m : 0;
-	}
 	if (!f->Lp) {
 		f->Lp = malloc((size_t)(n + 1) * sizeof *f->Lp);
 		f->Up = malloc((size_t)(n + 1) * sizeof *f->Up);
@@ -167,38 +188,15 @@ lu_extract(ls_content *c)
 		f->Rp = malloc((size_t)(n + 1) * sizeof *f->Rp);
 		f->cnt = malloc((size_t)(n + 1) * sizeof *f->cnt);
 	}
-	if (f->cap_l < N->lnz || f->cap_u < N->unz || !f->Lp || !f->Up ||
-	    !f->P || !f->Q || !f->Ud || !f->Rs || !f->y || !f->Rp || !f->cnt ||
-	    !f->Ri || !f->Rx)
+	if (!f->Lp || !f->Up || !f->P || !f->Q || !f->Ud || !f->Rs || !f->y ||
+	    !f->Rp || !f->cnt)
 		return;
 	if (!klu_l_extract(N, Sy, f->Lp, f->Li, f->Lx, f->Up, f->Ui, f->Ux,
 	    NULL, NULL, NULL, f->P, f->Q, f->Rs, NULL, Cm))
 		return;
-	/* drop L's unit diagonal, move U's diagonal to Ud (keeping the order
-	 * of the other entries of each column) */
-	for (k = 0, q = 0; k < n; k++) {
-		p = f->Lp[k];
-		f->Lp[k] = q;
-		for (; p < f->Lp[k + 1]; p++)
-			if (f->Li[p] != k) {
-				f->Li[q] = f->Li[p];
-				f->Lx[q++] = f->Lx[p];
-			}
-	}
-	f->Lp[n] = q;
-	for (k = 0, q = 0; k < n; k++) {
-		p = f->Up[k];
-		f->Up[k] = q;
-		f->Ud[k] = 0;
-		for (; p < f->Up[k + 1]; p++)
-			if (f->Ui[p] == k) {
-				f->Ud[k] = f->Ux[p];
-			} else {
-				f->Ui[q] = f->Ui[p];
-				f->Ux[q++] = f->Ux[p];
-			}
-	}
-	f->Up[n] = q;
+	/* L's unit diagonal dropped, U's into Ud */
+	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
+	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
 	to_rows(n, f->Lp, f->Li, f->Lx, f);
 	to_rows(n, f->Up, f->Ui, f->Ux, f);
 	f->ok = 1;
