@@ -55,7 +55,6 @@ struct mbd_sim {
 	double *y0, *yp0, *inc, *csc;
 	double *pjac;  /* 4 per body: Euler parameters at the last Jacobian */
 	double *turn;  /* 13 per body: its turn since then (quaternion, matrix) */
-	int have_pjac;
 	mbd_stats st;
 	char idamsg[512];
 };
@@ -156,8 +155,6 @@ turn_rhs(void *data, double *b)
 	mbd_sim *sim = data;
 	int nb = sim->s->nb, k, i;
 
-	if (!sim->have_pjac)
-		return;
 	for (k = 0; k < nb; k++) {
 		const double *pj = sim->pjac + 4 * k;
 		const double *p = mbd_dae_bstate(sim->d, k)->p;
@@ -185,8 +182,6 @@ turn_sol(void *data, double *x)
 	mbd_sim *sim = data;
 	int nb = sim->s->nb, k;
 
-	if (!sim->have_pjac)
-		return;
 	for (k = 0; k < nb; k++) {
 		const double *D = sim->turn + 13 * k, *R = D + 4;
 		double u[3], *xp = x + mbd_iq(k) + 3, *xw = x + mbd_iv(nb, k) + 3;
@@ -195,6 +190,16 @@ turn_sol(void *data, double *x)
 		m3t_mul_v(u, R, xw);
 		v3_copy(xw, u);
 	}
+}
+
+/* The Euler parameters of y as those of the last Jacobian. */
+static void
+set_pjac(mbd_sim *sim, const double *y)
+{
+	int k;
+
+	for (k = 0; k < sim->s->nb; k++)
+		memcpy(sim->pjac + 4 * k, y + mbd_iq(k) + 3, 4 * sizeof *sim->pjac);
 }
 
 static int
@@ -209,12 +214,8 @@ jac_fn(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
 	(void)t1;
 	(void)t2;
 	(void)t3;
-	if (sim->pjac) {
-		for (k = 0; k < sim->s->nb; k++)
-			memcpy(sim->pjac + 4 * k, y + mbd_iq((int)k) + 3,
-			    4 * sizeof *sim->pjac);
-		sim->have_pjac = 1;
-	}
+	if (sim->pjac)
+		set_pjac(sim, y);
 	if (sim->o.jacobian == MBD_JAC_FD) {
 		/* increments sqrt(eps) max(1, |y|, |h y'|): IDA's own rule
 		 * also takes 1/ewt = rtol |y| + atol as a floor, which at a
@@ -355,6 +356,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	    sim->yp0, e)) != RQ_OK)
 		goto fail;
 	sim->st.jac_nnz = mbd_dae_nnz(sim->d);
+	if (sim->pjac)
+		set_pjac(sim, sim->y0);  /* IDA sets up before its first solve */
 	free(q);
 	q = NULL;
 	mbd_dae_states(sim->d, sim->y0, sim->yp0);
