@@ -12,6 +12,7 @@
 #include <stdlib.h>
 
 #include "mbd_int.h"
+#include "rng.h"
 #include "tap.h"
 
 static const char base[] =
@@ -367,10 +368,11 @@ test_lsq(void)
 		{ 12, 30, 9, 1, "12 x 30 of rank 9" },
 		{ 9, 9, 6, 1e3, "9 x 9 of rank 6, rows scaled 1e-3 .. 1e3" },
 	};
-	unsigned long st = 12345;
+	rng_stream st;
 	size_t c;
 	int i, j, k, pass;
 
+	rng_stream_init(&st, 12345, 0);
 	for (c = 0; c < sizeof cs / sizeof cs[0]; c++) {
 		int m = cs[c].m, n = cs[c].n, r = cs[c].rank, ld = m + n;
 		double *A = calloc((size_t)ld * (size_t)n, sizeof *A);
@@ -384,18 +386,11 @@ test_lsq(void)
 
 		/* A = W L: r independent rows L, m rows their combinations
 		 * (the first r rows L itself), then scaled */
-		for (k = 0; k < r * n; k++) {
-			st = st * 6364136223846793005UL + 1442695040888963407UL;
-			L[k] = (double)(st >> 11) / 9007199254740992.0 - 0.5;
-		}
+		for (k = 0; k < r * n; k++)
+			L[k] = rng_uniform(&st) - 0.5;
 		for (i = 0; i < m; i++)
 			for (k = 0; k < r; k++) {
-				double w = i < r ? (i == k) : 0;
-				if (i >= r) {
-					st = st * 6364136223846793005UL +
-					    1442695040888963407UL;
-					w = (double)(st >> 11) / 9007199254740992.0 - 0.5;
-				}
+				double w = i < r ? (i == k) : rng_uniform(&st) - 0.5;
 				for (j = 0; j < n; j++)
 					A[(size_t)j * (size_t)ld + (size_t)i] +=
 					    w * L[(size_t)k * (size_t)n + (size_t)j];
@@ -407,10 +402,8 @@ test_lsq(void)
 		}
 		for (pass = 0; pass < 2; pass++) {
 			/* pass 0: b = A x0 (consistent); 1: any b */
-			for (i = 0; i < m; i++) {
-				st = st * 6364136223846793005UL + 1442695040888963407UL;
-				b[i] = (double)(st >> 11) / 9007199254740992.0 - 0.5;
-			}
+			for (i = 0; i < m; i++)
+				b[i] = rng_uniform(&st) - 0.5;
 			if (pass == 0)
 				for (i = 0; i < m; i++) {
 					double t = 0;
