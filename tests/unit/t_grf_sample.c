@@ -67,20 +67,6 @@ model_data(grf_model *m, size_t n, const double *x, const double *y)
 	memcpy(m->data.y, y, n * sizeof(double));
 }
 
-static double
-mean_of(const grf_model *m, const double *x)
-{
-	double v = 0;
-	int d;
-
-	if (m->nbeta) {
-		v = m->beta[0];
-		for (d = 1; d < m->nbeta; d++)
-			v += m->beta[d] * x[d - 1];
-	}
-	return v;
-}
-
 static void
 grid_x(const grf_model *m, const grf_grid *g, size_t i, double *x)
 {
@@ -107,7 +93,7 @@ reference(const grf_model *m, const grf_grid *g, int prior, double *mu,
 	grf_model_kernel(m, &k);
 	for (i = 0; i < nf; i++) {
 		grid_x(m, g, i, xi);
-		mu[i] = mean_of(m, xi);
+		mu[i] = grf_model_mean(m, xi);
 		for (j = 0; j < nf; j++) {
 			grid_x(m, g, j, xj);
 			cov[i + j * nf] = grf_kernel_eval(&k, xi, xj, NULL);
@@ -121,7 +107,7 @@ reference(const grf_model *m, const grf_grid *g, int prior, double *mu,
 		for (j = 0; j < n; j++)
 			A[i + j * n] = grf_kernel_eval(&k, m->data.x + i * dim,
 			    m->data.x + j * dim, NULL) + (i == j ? m->nugget : 0);
-		B[i] = m->data.y[i] - mean_of(m, m->data.x + i * dim);
+		B[i] = m->data.y[i] - grf_model_mean(m, m->data.x + i * dim);
 		for (j = 0; j < nf; j++) {
 			grid_x(m, g, j, xj);
 			B[i + (j + 1) * n] = grf_kernel_eval(&k,
