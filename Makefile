@@ -82,7 +82,7 @@ $(BIN)/%: $(O)/cmd/%.o $(O)/libroaduq.a
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) $< $(O)/libroaduq.a $(LIBS) -o $@
 
-$(O)/tests/%: tests/unit/%.c tests/unit/tap.h tests/unit/pipe.h $(O)/libroaduq.a
+$(O)/tests/%: tests/unit/%.c $(wildcard tests/unit/*.h) $(O)/libroaduq.a
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -Itests/unit -DTOP=\"$(CURDIR)\" $< $(O)/libroaduq.a $(LIBS) \
 	    $(ALL_LDFLAGS) -o $@

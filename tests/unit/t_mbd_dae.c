@@ -16,6 +16,7 @@
 #include <stdlib.h>
 
 #include "mbd_int.h"
+#include "fdjac.h"
 #include "tap.h"
 
 static const char every_joint[] =
@@ -177,8 +178,8 @@ check_jacobian(mbd_dae *d, const char *what, int trial)
 {
 	long n = mbd_dae_size(d), i, j, k, outside = 0, nnz = mbd_dae_nnz(d);
 	double *y = malloc((size_t)n * sizeof *y), *yp = malloc((size_t)n *
-	    sizeof *yp), *F1 = malloc((size_t)n * sizeof *F1), *F2 =
-	    malloc((size_t)n * sizeof *F2), *J = malloc((size_t)n * (size_t)n *
+	    sizeof *yp), *F1 = malloc((size_t)n * sizeof *F1), *J =
+	    malloc((size_t)n * (size_t)n *
 	    sizeof *J), *v = malloc((size_t)nnz * sizeof *v), *fd =
 	    malloc((size_t)nnz * sizeof *fd), *inc = malloc((size_t)n *
 	    sizeof *inc), *F0 = malloc((size_t)n * sizeof *F0);
@@ -192,21 +193,7 @@ check_jacobian(mbd_dae *d, const char *what, int trial)
 		yp[i] = rnd();
 	}
 	mbd_dae_jac_dense(d, t, cj, y, yp, J);
-	for (j = 0; j < n; j++) {
-		double h = 1e-6 * (1 + fabs(y[j])), sy = y[j], syp = yp[j];
-		y[j] = sy + h;
-		yp[j] = syp + cj * h;
-		mbd_dae_residual(d, t, y, yp, F1);
-		y[j] = sy - h;
-		yp[j] = syp - cj * h;
-		mbd_dae_residual(d, t, y, yp, F2);
-		y[j] = sy;
-		yp[j] = syp;
-		for (i = 0; i < n; i++) {
-			double f = (F1[i] - F2[i]) / (2 * h), a = J[j * n + i];
-			worst = fmax(worst, fabs(f - a) / (1 + fabs(f)));
-		}
-	}
+	worst = fd_worst(d, t, cj, y, yp, J, n);
 	OK(worst < 1e-6, "%s #%d: analytic Jacobian = central differences, "
 	    "n = %ld (worst relative difference %.2g)", what, trial, n, worst);
 	/* CSC = dense on the structure, nothing outside it */
@@ -260,7 +247,6 @@ check_jacobian(mbd_dae *d, const char *what, int trial)
 	free(y);
 	free(yp);
 	free(F1);
-	free(F2);
 	free(J);
 	free(v);
 	free(fd);
