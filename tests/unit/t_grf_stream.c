@@ -99,15 +99,13 @@ expm_ref(int m, const double *F, double t, double *E)
 static void
 mmulT(int m, const double *a, const double *b, double *c) /* a b^T */
 {
-	int i, j, l;
+	double bt[9];
+	int i, j;
 
 	for (i = 0; i < m; i++)
-		for (j = 0; j < m; j++) {
-			double s = 0;
-			for (l = 0; l < m; l++)
-				s += a[i + l * m] * b[j + l * m];
-			c[i + j * m] = s;
-		}
+		for (j = 0; j < m; j++)
+			bt[j + i * m] = b[i + j * m];
+	mmul(m, a, bt, c);
 }
 
 static void
