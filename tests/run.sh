@@ -4,6 +4,12 @@
 # `N passed, N failed, N skipped`; exits 1 if anything failed (a test
 # program that dies without reporting counts as one failure).
 #
+# Where git and a .git are there it ends by checking that the tests left
+# the working tree as they found it (`git status --porcelain` before and
+# after each test): a test that writes, changes or removes a file of the
+# tree fails, with the list of what changed.  Tests write only under
+# $TEST_TMP (or a mktemp directory they remove).
+#
 # Environment (set by `make check`): RQ_BIN (programs), RQ_UNIT (unit
 # test binaries), RQ_BENCH (bench helpers), RQ_SAN (1 for the sanitizer
 # build).
@@ -24,6 +30,15 @@ export LC_ALL=C
 work=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-tests.XXXXXX")
 trap 'rm -rf "$work"' EXIT INT TERM
 pass=0 fail=0 skip=0
+
+# tree_status: the tree's `git status --porcelain`, or nothing without git
+tree_status() {
+	if [ -e "$top/.git" ] && command -v git > /dev/null 2>&1; then
+		git -C "$top" --no-optional-locks status --porcelain 2> /dev/null
+	fi
+}
+tree_before=$(tree_status)
+tree_last=$tree_before
 
 run_one() { # name command...
 	name=$1; shift
@@ -47,6 +62,19 @@ run_one() { # name command...
 		grep '^skip ' "$out" | sed 's/^/    /'
 	fi
 	rm -rf "$TEST_TMP"
+	tree_now=$(tree_status)
+	if [ "$tree_now" != "$tree_last" ]; then
+		echo "FAIL: $name changed the working tree (git status --porcelain):"
+		changed "$tree_last" "$tree_now" | sed 's/^/    /'
+		tree_last=$tree_now fail=$((fail + 1))
+	fi
+}
+# changed OLD NEW: the status lines of NEW not in OLD, and OLD's gone from NEW
+changed() {
+	printf '%s\n' "$1" | sort > "$work/st.old"
+	printf '%s\n' "$2" | sort > "$work/st.new"
+	comm -13 "$work/st.old" "$work/st.new" | sed '/^$/d'
+	comm -23 "$work/st.old" "$work/st.new" | sed '/^$/d; s/^/(no longer) /'
 }
 
 for t in "$RQ_UNIT"/t_*; do
@@ -58,5 +86,9 @@ for t in "$top"/tests/cli/*.sh; do
 	run_one "$(basename "$t" .sh)" sh "$t"
 done
 
+if [ "$tree_last" != "$tree_before" ]; then
+	echo "FAIL: the tests left the working tree changed (git status --porcelain):"
+	changed "$tree_before" "$tree_last" | sed 's/^/    /'
+fi
 echo "$pass passed, $fail failed, $skip skipped"
 [ "$fail" -eq 0 ]

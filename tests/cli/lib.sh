@@ -1,8 +1,16 @@
 # tests/cli/lib.sh — helpers for the CLI test scripts (sourced).  Each
 # check prints `ok - what` or `not ok - what`; tests/run.sh counts them.
-# Runs in a fresh temp directory ($TEST_TMP); programs are on PATH.
+# Runs in a fresh temp directory ($TEST_TMP, made and removed by
+# tests/run.sh, or here when a script is run by hand); programs are on PATH.
+# A test writes only there: tests/run.sh fails a test that changes the tree.
 set -u
 TOP=${RQ_TOP:?run through tests/run.sh}
+if [ -z "${TEST_TMP:-}" ]; then
+	TEST_TMP=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-test.XXXXXX") || exit 1
+	trap 'rm -rf "$TEST_TMP"' EXIT
+	trap 'exit 1' INT TERM
+fi
+cd "$TEST_TMP" || exit 1
 BB=$TOP/samples/roads/belgian_block.crg
 failed=0
 

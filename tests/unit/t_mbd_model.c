@@ -205,13 +205,20 @@ test_placement(void)
 static void
 test_curve_file(void)
 {
-	const char *dir = getenv("TEST_TMP") ? getenv("TEST_TMP") : "/tmp";
-	char path[512], model[2048];
+	const char *tmp = getenv("TMPDIR");
+	char dir[512], path[600], model[2048];
 	FILE *fp;
 	mbd_system *s;
 	rq_err e;
 	int rc;
 
+	/* the curve file in a directory of its own, removed at the end */
+	snprintf(dir, sizeof dir, "%s/t_mbd_model.XXXXXX", tmp && *tmp ? tmp :
+	    "/tmp");
+	if (!mkdtemp(dir)) {
+		OK(0, "a temporary directory for the curve file");
+		return;
+	}
 	snprintf(path, sizeof path, "%s/law.csv", dir);
 	fp = fopen(path, "w");
 	fputs("# a bump stop\ndefl,force\n-0.1,-500\n0,0\n0.05,100\n0.1,2000\n",
@@ -242,6 +249,8 @@ test_curve_file(void)
 	OK(rc == RQ_EIO && strstr(e.msg, "m.ini:26: [curve law] file"),
 	    "a missing curve file: %s", e.msg);
 	mbd_system_free(s);
+	remove(path);
+	remove(dir);
 	rc = mbd_model_read(&s, "/nonexistent/model.ini", &e);
 	OK(rc == RQ_EIO && strstr(e.msg, "/nonexistent/model.ini"),
 	    "a missing model file: %s", e.msg);
