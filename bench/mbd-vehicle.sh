@@ -2,10 +2,11 @@
 # bench/mbd-vehicle.sh — the full vehicle (run by bench/run.sh, `make bench`).
 #
 # The paper's manoeuvre: samples/vehicles/hmmwv.ini straight at 10 m/s
-# over a 13.7 m x 2.44 m rough road (bench/mkroad: 686 x 123 nodes at
+# over an 18 m x 2.44 m rough road (bench/mkroad: 901 x 123 nodes at
 # 0.02 m, ~3 mm RMS, a wide band of wavelengths and a sub-grid ripple),
-# the front axle from the road's start over 13.7 m (1.37 s) after the
-# 1.5 s settle.  For the enveloping and the point tire, and for the default
+# the front axle from mbd-run's default start (3.64 m: the rear tires on
+# the road) over 13.7 m (1.37 s) after the 1.5 s settle, every tire on the
+# grid throughout.  For the enveloping and the point tire, and for the default
 # channels (123 columns every 1 ms) and a single channel: CPU time
 # (user + system of the whole process, best of 3), the run's own
 # wall_time_s, steps, residual and Jacobian evaluations, and the
@@ -24,7 +25,7 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-bench-veh.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 [ -x "$BENCHBIN/mkroad" ] || { echo "build the bench helpers first (make)"; exit 1; }
-"$BENCHBIN/mkroad" 686 123 0.02 0.02 > rough.rgrd
+"$BENCHBIN/mkroad" 901 123 0.02 0.02 > rough.rgrd
 
 meta() { sed -n "s/^# $2 = //p" "$1"; }
 # cpu1 ARGS...: user+system seconds of one run of mbd-run ARGS -o out.csv

@@ -23,7 +23,12 @@
 #include "road.h"
 
 enum { OPT_DT_OUT = CLI_OPT_FIRST_PRIVATE, OPT_RTOL, OPT_ATOL, OPT_LINSOL,
-	OPT_JACOBIAN, OPT_FLAT, OPT_SET, OPT_SPEED, OPT_START, OPT_DISTANCE };
+	OPT_JACOBIAN, OPT_FLAT, OPT_SET, OPT_SPEED, OPT_START, OPT_DISTANCE,
+	OPT_OFF_ROAD };
+
+/* --off-road: a tire contact off the road grid is an error, or the run
+ * goes on over the grid's flat extension (warned once, recorded) */
+enum { OFF_ROAD_ERROR, OFF_ROAD_FLAT };
 
 /* Output rows within this fraction of dt before the end of the settle
  * belong to the run. */
@@ -42,7 +47,8 @@ usage(FILE *fp)
 	    "[--set KEY=VALUE]...\n"
 	    "               [--speed V] [--start X] [-t TEND | --distance D] "
 	    "[--dt-out DT]\n"
-	    "               [-c PATTERN] [-o FILE] [-v]\n"
+	    "               [--off-road error|flat] [-c PATTERN] [-o FILE] "
+	    "[-v]\n"
 	    "Simulates the multibody model MODEL (mbd-model(5)), or the vehicle "
 	    "VEHICLE\n(mbd-vehicle(5)) on a road, on SUNDIALS IDA and writes "
 	    "CSV t,<channels> at\nthe output step.\n"
@@ -55,12 +61,16 @@ usage(FILE *fp)
 	    "  --set KEY=VALUE  override a vehicle parameter (repeatable)\n"
 	    "  --speed V        forward speed, m/s (default 10)\n"
 	    "  --start X        x of the front axle when the output starts, m\n"
-	    "                   (default: the road's first x)\n"
+	    "                   (default: the first with every tire on the "
+	    "road)\n"
 	    "  --distance D     run until the vehicle has gone D metres (at the "
 	    "speed)\n"
 	    "  -t TEND          end time, s (default: the model's t_end; vehicle "
 	    "1 s)\n"
 	    "  --dt-out DT      output step, s (default: the model's dt_out)\n"
+	    "  --off-road M     a tire off the road grid: error (default) or "
+	    "flat (drive\n                   on the grid's flat extension, "
+	    "warned)\n"
 	    "  --rtol R         relative tolerance (default: the model's)\n"
 	    "  --atol A         absolute tolerance (default: the model's)\n"
 	    "  -c PATTERN       channels to write: comma-separated names or "
@@ -123,6 +133,7 @@ main(int argc, char **argv)
 		{ "speed", required_argument, NULL, OPT_SPEED },
 		{ "start", required_argument, NULL, OPT_START },
 		{ "distance", required_argument, NULL, OPT_DISTANCE },
+		{ "off-road", required_argument, NULL, OPT_OFF_ROAD },
 		CLI_COMMON_LONG,
 		{ NULL, 0, NULL, 0 }
 	};
@@ -133,6 +144,10 @@ main(int argc, char **argv)
 	double speed = 10, start = NAN, dist = 0, settle = 0, srtol = 0, satol = 0;
 	long rindex = -1;
 	int linsol = -1, jac = -1, c, rc, flat = 0, nset = 0, vopt = 0;
+	int off_road = OFF_ROAD_ERROR, off_warned = 0;
+	long off_rows = 0;
+	double off_t = NAN, vstart = 0;
+	const char *rn = NULL;
 	mbd_vehicle *veh = NULL;
 	road *rd = NULL;
 	rgrd_info rinfo;
@@ -146,7 +161,7 @@ main(int argc, char **argv)
 	mbd_info info;
 	mbd_stats st;
 	kv_list meta = { 0 };
-	FILE *out;
+	FILE *out = NULL;
 	rq_err e;
 
 	cli_init(argv);
@@ -189,6 +204,16 @@ main(int argc, char **argv)
 			if (cli_parse_double(optarg, &start) != 0)
 				cli_opt_error(&cc, "--start: expected a number, not "
 				    "'%s'", optarg);
+			break;
+		case OPT_OFF_ROAD:
+			vopt = 1;
+			if (strcmp(optarg, "error") == 0)
+				off_road = OFF_ROAD_ERROR;
+			else if (strcmp(optarg, "flat") == 0)
+				off_road = OFF_ROAD_FLAT;
+			else
+				cli_opt_error(&cc, "--off-road: expected error or flat, "
+				    "not '%s'", optarg);
 			break;
 		case OPT_DISTANCE:
 			if (cli_parse_double(optarg, &dist) != 0 || !(dist > 0))
@@ -253,8 +278,8 @@ main(int argc, char **argv)
 		cli_opt_error(&cc, "-m and -V exclude each other");
 	if (model && (rpath || flat || nset || dist > 0 || isfinite(start) ||
 	    rindex >= 0 || vopt))
-		cli_opt_error(&cc, "-r, -i, --flat, --set, --speed, --start and "
-		    "--distance need -V VEHICLE");
+		cli_opt_error(&cc, "-r, -i, --flat, --set, --speed, --start, "
+		    "--distance and --off-road need -V VEHICLE");
 	if (rpath && flat)
 		cli_opt_error(&cc, "-r and --flat exclude each other");
 	if (dist > 0 && tend > 0)
@@ -283,7 +308,7 @@ main(int argc, char **argv)
 		} else {
 			FILE *fp = cli_in_open(rpath);
 			rgrd_reader *rr;
-			const char *rn = rpath ? rpath : "<stdin>";
+			rn = rpath ? rpath : "<stdin>";
 			if (rgrd_reader_new(&rr, fp, rn, &e) != RQ_OK)
 				die_err(&e);
 			/* the frame whose realization index is INDEX (as
@@ -302,10 +327,21 @@ main(int argc, char **argv)
 				fclose(fp);
 		}
 		road_bounds(rd, &xmin, &xmax, &ymin, &ymax);
-		vr.start = isfinite(start) ? start : flat ? 0 : xmin;
+		vr.start = vstart = isfinite(start) ? start :
+		    mbd_vehicle_start_default(veh, rd);
 		vr.lateral = flat ? 0 : 0.5 * (ymin + ymax);
 		if (mbd_vehicle_build(veh, rd, &vr, &s, &e) != RQ_OK)
 			die("%s: %s", vpath, e.msg);
+		/* the nominal path on the grid, before anything is written */
+		if (!flat && mbd_vehicle_path_check(veh, rd, &vr, dist > 0 ?
+		    dist / speed : tend > 0 ? tend : 1, &e) != 0) {
+			if (off_road == OFF_ROAD_ERROR)
+				die("%s: %s (a longer road, another --start or "
+				    "--distance, or --off-road flat)", rn, e.msg);
+			warn("warning: %s: %s: the run goes on over the grid's flat "
+			    "extension (--off-road flat)", rn, e.msg);
+			off_warned = 1;
+		}
 		o = mbd_system_opts(s);
 		mbd_vehicle_solver(veh, &o);
 		if (dt > 0)
@@ -376,6 +412,7 @@ main(int argc, char **argv)
 		}
 		setd(&meta, "total_mass", mbd_vehicle_mass(veh));
 		setd(&meta, "speed", speed);
+		setd(&meta, "start", vstart);
 		setd(&meta, "settle", settle);
 		setd(&meta, "settle_rtol", srtol);
 		setd(&meta, "settle_atol", satol);
@@ -385,6 +422,8 @@ main(int argc, char **argv)
 			    (unsigned long long)rinfo.index);
 			kv_setf(&meta, NULL, "road_seed", "%llu",
 			    (unsigned long long)rinfo.seed);
+			kv_set(&meta, "off_road", off_road == OFF_ROAD_FLAT ?
+			    "flat" : "error", NULL);
 		} else {
 			kv_set(&meta, "road", "flat", NULL);
 		}
@@ -416,10 +455,6 @@ main(int argc, char **argv)
 	kv_setf(&meta, NULL, "assembly_iterations", "%d", st.ic_iters);
 
 	out = cli_out_open(cc.out_path);
-	if (csvio_write_meta(out, &meta, &e) != RQ_OK ||
-	    csvio_write_header(out, names, n + 1, &e) != RQ_OK)
-		die_err(&e);
-	kv_free(&meta);
 	/* the settle's rows (k dt < settle = m dt) are not evaluated */
 	nskip = veh ? (long)llround(settle / o.dt_out) : 0;
 	for (kr = 0; (rc = mbd_sim_next(sim, &t, kr < nskip ? NULL : row + 1,
@@ -433,6 +468,28 @@ main(int argc, char **argv)
 			die_err(&e);
 		/* the output grid after the settle, as mbd_sim's own: k dt */
 		row[0] = veh ? mbd_out_time(nrows, o.dt_out) : t;
+		if (have_rinfo &&
+		    mbd_vehicle_road_check(veh, s, sim, &e) != 0) {
+			if (off_road == OFF_ROAD_ERROR)
+				die("%s: t = %.6g s: %s (a longer road, another "
+				    "--start or --distance, or --off-road flat)", rn,
+				    row[0], e.msg);
+			if (!off_warned)
+				warn("warning: %s: t = %.6g s: %s: the run goes on over the "
+				    "grid's flat extension (--off-road flat)", rn,
+				    row[0], e.msg);
+			off_warned = 1;
+			if (off_rows++ == 0)
+				off_t = row[0];
+		}
+		/* the header once the first row is known to be good, so that
+		 * an error at the start leaves standard output empty */
+		if (nrows == 0) {
+			if (csvio_write_meta(out, &meta, &e) != RQ_OK ||
+			    csvio_write_header(out, names, n + 1, &e) != RQ_OK)
+				die_err(&e);
+			kv_free(&meta);
+		}
 		if (csvio_write_row(out, row, n + 1, &e) != RQ_OK)
 			die_err(&e);
 		if (++nrows % 64 == 0)
@@ -444,7 +501,14 @@ main(int argc, char **argv)
 	}
 	if (rc < 0)
 		die("%s: %s", model, e.msg);
+	if (nrows == 0)
+		die("%s: no output row", model);
 	mbd_sim_stats(sim, &st);
+	if (have_rinfo && off_road == OFF_ROAD_FLAT) {
+		kv_setf(&meta, NULL, "off_road_rows", "%ld", off_rows);
+		if (off_rows > 0)
+			setd(&meta, "off_road_first_t", off_t);
+	}
 	kv_setf(&meta, NULL, "steps", "%ld", st.steps);
 	kv_setf(&meta, NULL, "residual_evals", "%ld", st.res_evals);
 	kv_setf(&meta, NULL, "jacobian_evals", "%ld", st.jac_evals);

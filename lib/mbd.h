@@ -174,6 +174,11 @@ typedef int (*mbd_user_fn)(void *ctx, double t, const mbd_ubody *b,
 #define MBD_USER_MAXB 16
 #define MBD_USER_MAXAUX 32
 
+/* The state of body b (mbd_body_find) at the row mbd_sim_next last
+ * evaluated (values not NULL), until the next call.  RQ_EARG for a bad
+ * b. */
+int mbd_sim_body(const mbd_sim *sim, int b, mbd_ubody *out);
+
 /* Adds a user element named name acting on the bodies bodies[0..nbody)
  * (by name, distinct, no ground) with naux auxiliary states starting at
  * s0 and nout output channels NAME.outname[k].  ctx must outlive s.  Call

@@ -226,6 +226,8 @@ int mbd_force_eval(const mbd_system *s, const mbd_force *f,
 
 /* ---- user elements (mbd_user.c) ------------------------------------------- */
 
+/* A body state as user elements and mbd_sim_body see it. */
+void mbd_ubody_from(mbd_ubody *u, const mbd_bstate *b);
 /* Evaluates u at the body states st[0..nbody) and aux states sa: Q (6
  * per element body: force in ground axes, torque about the CoM in body
  * axes, the engine's generalised forces), sdot, out (NULL: none).

@@ -559,6 +559,16 @@ skip:
 	return 1;
 }
 
+int
+mbd_sim_body(const mbd_sim *sim, int b, mbd_ubody *out)
+{
+	if (b < 0 || b >= sim->s->nb)
+		return RQ_EARG;
+	/* mbd_channels_eval set the body states at the row */
+	mbd_ubody_from(out, mbd_dae_bstate(sim->d, b));
+	return RQ_OK;
+}
+
 void
 mbd_sim_stats(const mbd_sim *sim, mbd_stats *st)
 {

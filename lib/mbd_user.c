@@ -25,8 +25,8 @@
 /* Relative forward-difference step (sqrt of the double epsilon). */
 #define MBD_USER_FD_REL 1.4901161193847656e-08
 
-static void
-to_ubody(mbd_ubody *u, const mbd_bstate *b)
+void
+mbd_ubody_from(mbd_ubody *u, const mbd_bstate *b)
 {
 	v3_copy(u->r, b->r);
 	memcpy(u->A, b->A, sizeof u->A);
@@ -43,7 +43,7 @@ mbd_user_eval(const mbd_user *u, double t, const mbd_bstate *const *st,
 	int b, rc;
 
 	for (b = 0; b < u->nbody; b++)
-		to_ubody(&ub[b], st[b]);
+		mbd_ubody_from(&ub[b], st[b]);
 	memset(F, 0, 6 * (size_t)u->nbody * sizeof *F);
 	if (u->naux)
 		memset(sdot, 0, (size_t)u->naux * sizeof *sdot);

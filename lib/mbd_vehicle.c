@@ -1442,3 +1442,124 @@ fail:
 	mbd_system_free(s);
 	return rc;
 }
+
+/* ---- the tires on the road grid (mbd-run --off-road) ---------------------- */
+
+/* --start's default lies this far past the first x at which the nominal
+ * pose has every tire's contact on the grid, m: the settle ends within a
+ * centimetre of the nominal pose (the HMMWV at 5 to 20 m/s: 0.8 cm). */
+#define VH_START_SLACK 0.05
+
+/* The nominal contact box of corner c: the wheel upright at its design
+ * centre with the front axle at x = xf on the path y = lateral. */
+static int
+nominal_box(const mbd_vehicle *v, int c, double xf, double lateral,
+    double box[4])
+{
+	const vh_axle *x = &v->ax[c / 2];
+	tire_in in = { .A = { 1, 0, 0, 0, 1, 0, 0, 0, 1 } };
+	double P[3];
+
+	apt(x, x->spindle, c % 2 ? -1 : 1, P);
+	in.c[0] = xf - v->ax[0].loc[0] + P[0];
+	in.c[1] = lateral + P[1];
+	in.c[2] = x->tire.r0;
+	return tire_footprint(&x->tire, &in, box);
+}
+
+/* The message for corner c's contact box off the grid (where: ROAD_*). */
+static int
+offroad_msg(int c, int where, const double *box, const road *rd, rq_err *e)
+{
+	double g[4];
+	const char *dir, *edge;
+	double at;
+
+	road_bounds(rd, &g[0], &g[1], &g[2], &g[3]);
+	if (where & ROAD_AHEAD)
+		dir = "ahead", edge = "ends at x", at = g[1];
+	else if (where & ROAD_BEHIND)
+		dir = "behind", edge = "begins at x", at = g[0];
+	else if (where & ROAD_LEFT)
+		dir = "to the left", edge = "ends at y", at = g[3];
+	else
+		dir = "to the right", edge = "begins at y", at = g[2];
+	rq_err_set(e, RQ_EDATA, "the %s tire's contact (x %.6g .. %.6g m, y "
+	    "%.6g .. %.6g m) leaves the road %s: the grid %s = %.6g m",
+	    cname[c], box[0], box[1], box[2], box[3], dir, edge, at);
+	return where;
+}
+
+double
+mbd_vehicle_start_default(const mbd_vehicle *v, const road *rd)
+{
+	double xmin, xmax, ymin, ymax, box[4], reach = 0;
+	int c;
+
+	road_bounds(rd, &xmin, &xmax, &ymin, &ymax);
+	if (!isfinite(xmin))
+		return 0;
+	for (c = 0; c < 4; c++)
+		if (nominal_box(v, c, 0, 0, box) == 0 && -box[0] > reach)
+			reach = -box[0];
+	return xmin + reach + VH_START_SLACK;
+}
+
+int
+mbd_vehicle_path_check(const mbd_vehicle *v, const road *rd,
+    const mbd_vehicle_run *r, double t_run, rq_err *e)
+{
+	double box[4];
+	int end, c, w;
+
+	for (end = 0; end < 2; end++)
+		for (c = 0; c < 4; c++) {
+			double xf = r->start + (end ? r->speed * t_run : 0);
+
+			if (nominal_box(v, c, xf, r->lateral, box) == 0 &&
+			    (w = road_outside(rd, box)) != 0) {
+				double b0[4], g[4], t_off = 0;
+
+				/* ahead at the end: when the front of the box
+				 * passes the grid's end, at the speed */
+				road_bounds(rd, &g[0], &g[1], &g[2], &g[3]);
+				if (end && w == ROAD_AHEAD && nominal_box(v, c,
+				    r->start, r->lateral, b0) == 0 && r->speed > 0)
+					t_off = (g[1] - b0[1]) / r->speed;
+				offroad_msg(c, w, box, rd, e);
+				if (end)
+					rq_err_prefix(e, "on the nominal path, from t "
+					    "= %.6g s on; at t = %.6g s, the end, ",
+					    t_off, t_run);
+				else
+					rq_err_prefix(e, "on the nominal path at t = 0,"
+					    " the start, ");
+				return w;
+			}
+		}
+	return 0;
+}
+
+int
+mbd_vehicle_road_check(const mbd_vehicle *v, const mbd_system *s,
+    const mbd_sim *sim, rq_err *e)
+{
+	double box[4];
+	char nm[32];
+	int c, w;
+
+	for (c = 0; c < 4; c++) {
+		mbd_ubody b;
+		tire_in in;
+
+		snprintf(nm, sizeof nm, "%s_belt", cname[c]);
+		if (mbd_sim_body(sim, mbd_body_find(s, nm), &b) != RQ_OK)
+			continue;
+		v3_copy(in.c, b.r);
+		memcpy(in.A, b.A, sizeof in.A);
+		if (tire_footprint(&v->ax[c / 2].tire, &in, box) == 0 &&
+		    (w = road_outside(v->tctx[c].rd, box)) != 0)
+			return offroad_msg(c, w, box, v->tctx[c].rd, e);
+	}
+	return 0;
+}

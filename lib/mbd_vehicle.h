@@ -66,4 +66,27 @@ void mbd_vehicle_solver(const mbd_vehicle *v, mbd_opts *o);
 /* Total mass of the vehicle, kg. */
 double mbd_vehicle_mass(const mbd_vehicle *v);
 
+/* The tires on the road grid (mbd-run(1), --off-road): the ground box of
+ * every road point a tire samples (tire_footprint) must lie on the grid
+ * (road_outside), or the tire runs on the flat extension, a road no one
+ * measured.  mbd_vehicle_path_check checks the nominal path before the
+ * run (after mbd_vehicle_build): the wheels upright at their design
+ * centres, the front axle at x = r->start when the output starts and at
+ * r->start + r->speed t_run at its end.  mbd_vehicle_road_check checks
+ * the state of the output row sim last evaluated (s: the system built by
+ * mbd_vehicle_build for rd).  Both return 0 when every contact is on the
+ * grid (always on a flat road), else the ROAD_* directions of the first
+ * corner off it, with a message in e naming the corner, its contact box
+ * and the grid's edge (path_check: and the time).  The settle is not
+ * checked: it runs on the extension before the grid by design. */
+int mbd_vehicle_path_check(const mbd_vehicle *v, const road *rd,
+    const mbd_vehicle_run *r, double t_run, rq_err *e);
+int mbd_vehicle_road_check(const mbd_vehicle *v, const mbd_system *s,
+    const mbd_sim *sim, rq_err *e);
+/* --start's default on rd: the first x of the front axle at which the
+ * nominal pose (as mbd_vehicle_path_check, the tires as read) has every
+ * tire's contact on the grid, plus 5 cm for the settle's end; 0 on a flat
+ * road. */
+double mbd_vehicle_start_default(const mbd_vehicle *v, const road *rd);
+
 #endif

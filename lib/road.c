@@ -187,6 +187,26 @@ road_bounds(const road *r, double *xmin, double *xmax, double *ymin,
 	*ymax = r->y0 + (double)(r->ny - 1) * r->dy;
 }
 
+int
+road_outside(const road *r, const double box[4])
+{
+	double xmin, xmax, ymin, ymax;
+	int w = 0;
+
+	road_bounds(r, &xmin, &xmax, &ymin, &ymax);
+	if (!(box[1] <= xmax))
+		w |= ROAD_AHEAD;
+	if (box[0] < xmin)
+		w |= ROAD_BEHIND;
+	if (box[3] > ymax)
+		w |= ROAD_LEFT;
+	if (box[2] < ymin)
+		w |= ROAD_RIGHT;
+	if (isnan(box[0]) || isnan(box[2]) || isnan(box[3]))
+		w |= ROAD_AHEAD;
+	return w;
+}
+
 /* Adds weight (w, dw) to node k of the axis (merging repeated nodes). */
 static void
 axis_add(struct axis *a, size_t k, double w, double dw)

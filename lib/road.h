@@ -22,6 +22,8 @@
  * the nearest grid point, so the height is the edge value, the gradient
  * component across the violated edge is zero (the one along the edge is
  * that of the edge curve), mu is the clamped value; road_eval returns 1.
+ * A caller for whom that extension would be an invented road checks its
+ * points with road_outside first.
  *
  * mu is the friction *factor* of the surface (as in the ADAMS road files
  * and road-to-rgr's meshes: 1 = the reference surface on which the tire's
@@ -76,6 +78,16 @@ double road_height(const road *r, double x, double y, double *mu);
  * -HUGE_VAL .. HUGE_VAL. */
 void road_bounds(const road *r, double *xmin, double *xmax, double *ymin,
     double *ymax);
+
+/* Where the box (xmin, xmax, ymin, ymax, ground metres) leaves the grid's
+ * extent (road_bounds; its edges are on it): 0 if the grid covers it (a
+ * flat road covers everything), else the or of ROAD_AHEAD (x beyond the
+ * last node), ROAD_BEHIND (x before the first), ROAD_LEFT (y beyond the
+ * last), ROAD_RIGHT (y before the first).  A NaN edge counts as outside
+ * ahead.  For callers that must not use the flat extension (the tire
+ * contact of mbd-run).  O(1). */
+enum { ROAD_AHEAD = 1, ROAD_BEHIND = 2, ROAD_LEFT = 4, ROAD_RIGHT = 8 };
+int road_outside(const road *r, const double box[4]);
 
 /* 1 if the road has a mu layer. */
 int road_has_mu(const road *r);

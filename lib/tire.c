@@ -572,6 +572,37 @@ tire_steady(const tire_params *p, double fz, double sx, double sy,
 
 /* ---------------- evaluation ---------------- */
 
+/* The wheel's axes from its orientation A (row-major, body y the spin
+ * axis): the unit spin axis e_s, the horizontal heading e_x0 = e_s x e_z
+ * and the wheel-plane up direction e_w = e_x0 x e_s.  0, 1 for a spin axis
+ * within TIRE_AXIS_MIN of vertical (no heading: no contact), -1 for a
+ * zero or non-finite one. */
+static int
+wheel_axes(const double *A, double *es, double *ex0, double *ew)
+{
+	double nrm;
+	int k;
+
+	es[0] = A[1];
+	es[1] = A[4];
+	es[2] = A[7];
+	nrm = sqrt(dot3(es, es));
+	if (!(nrm > 0) || !isfinite(nrm))
+		return -1;
+	for (k = 0; k < 3; k++)
+		es[k] /= nrm;
+	ex0[0] = es[1];
+	ex0[1] = -es[0];
+	ex0[2] = 0;
+	nrm = len2(ex0[0], ex0[1]);
+	if (nrm < TIRE_AXIS_MIN)
+		return 1;
+	ex0[0] /= nrm;
+	ex0[1] /= nrm;
+	cross3(ex0, es, ew);
+	return 0;
+}
+
 static void
 out_clear(tire_out *o)
 {
@@ -583,8 +614,7 @@ int
 tire_eval(const tire_params *p, const road *rd, const tire_in *in,
     const double *s, tire_out *out, double *ds)
 {
-	double es[3] = { in->A[1], in->A[4], in->A[7] };
-	double ex0[3], ew[3], ex[3], ey[3], ezw[3], nrm;
+	double es[3], ex0[3], ew[3], ex[3], ey[3], ezw[3], nrm;
 	double defl, ddefl, fz, rs, rd_, omega, vsx, vsy, vr, rcp[3], vcp[3];
 	double xdot, ydot, fx, fy, murs, ncos;
 	struct tm_state tm;
@@ -606,21 +636,8 @@ tire_eval(const tire_params *p, const road *rd, const tire_in *in,
 	/* default: no contact, tread relaxes with d/c */
 	ds[0] = -p->cx / p->dx * s[0];
 	ds[1] = -p->cy / p->dy * s[1];
-	nrm = sqrt(es[0] * es[0] + es[1] * es[1] + es[2] * es[2]);
-	if (!(nrm > 0))
-		return 1;
-	for (k = 0; k < 3; k++)
-		es[k] /= nrm;
-	/* horizontal heading e_x0 = e_s x e_z, wheel-plane up e_w = e_x0 x e_s */
-	ex0[0] = es[1];
-	ex0[1] = -es[0];
-	ex0[2] = 0;
-	nrm = len2(ex0[0], ex0[1]);
-	if (nrm < TIRE_AXIS_MIN)
-		return 0;
-	ex0[0] /= nrm;
-	ex0[1] /= nrm;
-	cross3(ex0, es, ew);
+	if ((k = wheel_axes(in->A, es, ex0, ew)) != 0)
+		return k < 0;
 
 	if (p->contact == TIRE_ENVELOPING) {
 		env_plane(p, rd, in->c, es, ex0, ew, &pl);
@@ -730,5 +747,37 @@ tire_eval(const tire_params *p, const road *rd, const tire_in *in,
 	out->fy = fy;
 	out->fz = fz;
 	out->contact = 1;
+	return 0;
+}
+
+/* ---------------- footprint ---------------- */
+
+/* The points tire_eval samples, as env_plane places them: each plan
+ * point c + eta e_s + xi e_x0 - rho e_w, and the point under the centre
+ * c - r0 e_w (the point contact's only one, the enveloping contact's
+ * gradient). */
+int
+tire_footprint(const tire_params *p, const tire_in *in, double box[4])
+{
+	double es[3], ex0[3], ew[3];
+	const tire_plan *pn = &p->plan;
+	int k, n = p->contact == TIRE_ENVELOPING ? pn->n : 0;
+
+	if (!isfinite(in->c[0]) || !isfinite(in->c[1]) ||
+	    wheel_axes(in->A, es, ex0, ew) != 0)
+		return 1;
+	box[0] = box[1] = in->c[0] - p->r0 * ew[0];
+	box[2] = box[3] = in->c[1] - p->r0 * ew[1];
+	for (k = 0; k < n; k++) {
+		double x = in->c[0] + pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
+		    pn->rho[k] * ew[0];
+		double y = in->c[1] + pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
+		    pn->rho[k] * ew[1];
+
+		box[0] = fmin(box[0], x);
+		box[1] = fmax(box[1], x);
+		box[2] = fmin(box[2], y);
+		box[3] = fmax(box[3], y);
+	}
 	return 0;
 }

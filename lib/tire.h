@@ -145,4 +145,12 @@ int tire_steady(const tire_params *p, double fz, double sx, double sy,
 int tire_eval(const tire_params *p, const road *rd, const tire_in *in,
     const double *s, tire_out *out, double *ds);
 
+/* The ground (x, y) box of every road point tire_eval samples for the
+ * state in (the enveloping plan's points and the point under the centre;
+ * the point contact's one point): box[0..3] = xmin, xmax, ymin, ymax, m.
+ * Returns 0, or 1 when tire_eval samples nothing (a vertical spin axis, a
+ * non-finite state).  Pure; O(plan.n).  For checking that a road grid
+ * covers the contact (road_outside). */
+int tire_footprint(const tire_params *p, const tire_in *in, double box[4]);
+
 #endif

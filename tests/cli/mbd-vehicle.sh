@@ -141,9 +141,10 @@ check "flat road: the speed is held within 0.1 m/s ($3)" py "exit(0 if $3 < 0.1 
 check "flat road: the path is held within 1 mm ($4)" py "exit(0 if $4 < 1e-3 else 1)"
 
 # --- roads made here: x,y,z CSV grids through road-to-rgr ------------------
-# a laterally symmetric road: bumps and a cross-slope pattern even in y
+# a laterally symmetric road: bumps and a cross-slope pattern even in y,
+# from x = -4 so that the rear tires are on it at --start 0
 py "
-write_grid('sym.csv', [-2 + 0.02 * i for i in range(901)], [-1.5 + 0.05 * j for j in range(61)],
+write_grid('sym.csv', [-4 + 0.02 * i for i in range(1001)], [-1.5 + 0.05 * j for j in range(61)],
     lambda xi, yi: 0.02 * math.sin(2 * math.pi * xi / 1.7) * math.cos(2 * math.pi * yi / 2.2)
     + 0.01 * math.sin(2 * math.pi * xi / 0.6 + 1) * (yi * yi))
 "

@@ -355,6 +355,50 @@ test_outside_and_mu(void)
 	road_free(NULL);
 }
 
+/* road_outside: the grid's extent, edges inclusive, each direction
+ * named; a flat road covers everything. */
+static void
+test_extent(void)
+{
+	road *r = synth(f_bilin, NULL), *fl = NULL;
+	double xmin, xmax, ymin, ymax;
+	rq_err e;
+
+	if (!OK(r != NULL, "extent: the road loads"))
+		return;
+	road_bounds(r, &xmin, &xmax, &ymin, &ymax);
+	{
+		double in[4] = { xmin, xmax, ymin, ymax };
+		double mid[4] = { xmin + 0.1, xmin + 0.2, ymin + 0.1, ymax - 0.1 };
+		double ahead[4] = { xmax - 0.1, xmax + 1e-9, ymin, ymin };
+		double behind[4] = { xmin - 1e-9, xmin + 0.1, ymax, ymax };
+		double left[4] = { xmin, xmin, ymax - 0.1, ymax + 1e-9 };
+		double right[4] = { xmin, xmin, ymin - 1e-9, ymin };
+		double all[4] = { xmin - 1, xmax + 1, ymin - 1, ymax + 1 };
+		double nan_[4] = { NAN, NAN, NAN, NAN };
+
+		OK(road_outside(r, in) == 0, "extent: the grid's own box is on "
+		    "it (edges inclusive)");
+		OK(road_outside(r, mid) == 0, "extent: a box inside: 0");
+		OK(road_outside(r, ahead) == ROAD_AHEAD, "extent: past the last "
+		    "x: ahead");
+		OK(road_outside(r, behind) == ROAD_BEHIND, "extent: before the "
+		    "first x: behind");
+		OK(road_outside(r, left) == ROAD_LEFT, "extent: past the last "
+		    "y: left");
+		OK(road_outside(r, right) == ROAD_RIGHT, "extent: before the "
+		    "first y: right");
+		OK(road_outside(r, all) == (ROAD_AHEAD | ROAD_BEHIND |
+		    ROAD_LEFT | ROAD_RIGHT), "extent: a box around the grid: "
+		    "all four");
+		OK(road_outside(r, nan_) != 0, "extent: NaN is outside");
+		OK(road_flat(&fl, 0, 1, &e) == RQ_OK && road_outside(fl, all) ==
+		    0, "extent: a flat road covers any box");
+	}
+	road_free(fl);
+	road_free(r);
+}
+
 static double
 f_negmu(double x, double y)
 {
@@ -517,6 +561,7 @@ main(void)
 	test_exact();
 	test_gradient_continuity();
 	test_outside_and_mu();
+	test_extent();
 	test_bad_frames();
 	test_belgian_block();
 	return tap_done();

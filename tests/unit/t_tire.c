@@ -655,6 +655,98 @@ test_plane_agreement(void)
 #define CLEAT_H 0.05
 #define CLEAT_L 0.2
 
+/* tire_footprint: the box of the points tire_eval samples.  Upright and
+ * heading along x or y: the analytic box (the plan's +-env_len fore and
+ * aft, ribs at +-width/3 across; the point contact's one point under the
+ * centre).  Turned and cambered: on a ramp (a plane, which every weighting
+ * reproduces exactly) gridded exactly over the box, tire_eval gives the
+ * ramp's height and normal; on the grid 1 cm short on any side some point
+ * is clamped to the flat extension and the effective plane moves. */
+/* the grid holds float32 heights (~3e-8 m here): the exact plane's
+ * height and normal to that; a clamped point moves them by >= 2e-5 */
+#define FOOT_EXACT_Z 1e-7
+#define FOOT_EXACT_N 1e-6
+#define FOOT_MOVED 5e-6
+
+static void
+test_footprint(void)
+{
+	tire_params p, pp;
+	tire_in in;
+	double box[4], hw, ang;
+	int k;
+
+	tire_params_default(&p);
+	pp = p;
+	pp.contact = TIRE_POINT;
+	hw = p.width / 3;
+	wheel(&in, 2, 1, p.r0 - 0.02, 0, 0, 10, 0, 0, 10 / p.r0);
+	OK(tire_footprint(&p, &in, box) == 0 && fabs(box[0] - (2 - p.env_len))
+	    < 1e-12 && fabs(box[1] - (2 + p.env_len)) < 1e-12 &&
+	    fabs(box[2] - (1 - hw)) < 1e-12 && fabs(box[3] - (1 + hw)) < 1e-12,
+	    "footprint: upright along x: x 2 +- env_len, y 1 +- width/3");
+	wheel(&in, 2, 1, p.r0 - 0.02, M_PI / 2, 0, 0, 10, 0, 10 / p.r0);
+	OK(tire_footprint(&p, &in, box) == 0 && fabs(box[0] - (2 - hw)) <
+	    1e-12 && fabs(box[1] - (2 + hw)) < 1e-12 &&
+	    fabs(box[2] - (1 - p.env_len)) < 1e-12 &&
+	    fabs(box[3] - (1 + p.env_len)) < 1e-12,
+	    "footprint: heading along y: the box turned");
+	wheel(&in, 2, 1, p.r0 - 0.02, 0, 0, 10, 0, 0, 10 / p.r0);
+	OK(tire_footprint(&pp, &in, box) == 0 && fabs(box[0] - 2) < 1e-12 &&
+	    box[1] == box[0] && fabs(box[2] - 1) < 1e-12 && box[3] == box[2],
+	    "footprint: the point contact's one point under the centre");
+	in.A[1] = in.A[4] = 0;
+	in.A[7] = 1;
+	OK(tire_footprint(&p, &in, box) == 1, "footprint: a vertical spin "
+	    "axis samples nothing (1)");
+	for (k = 0, ang = 0.4; k < 2; k++, ang = -0.7) {
+		double dz = 0, dn = 0;
+		int side;
+
+		wheel(&in, 1.5, -0.5, 0, ang, 0.06, 8, 0, 0, 8 / p.r0);
+		in.c[2] = f_plane(1.5, -0.5) + p.r0 - 0.02;
+		tire_footprint(&p, &in, box);
+		for (side = -1; side < 4; side++) {
+			/* side -1: the exact box; else that edge 1 cm in */
+			double g[4] = { box[0], box[1], box[2], box[3] };
+			road *rd;
+			tire_out o;
+			double s[2] = { 0, 0 }, ds[2], h;
+
+			if (side >= 0)
+				g[side] += side % 2 ? -0.01 : 0.01;
+			rd = grid_road(f_plane, g[0], g[2], (g[1] - g[0]) / 64,
+			    (g[3] - g[2]) / 16, 65, 17);
+			if (!rd) {
+				OK(0, "footprint: the ramp grid loads");
+				return;
+			}
+			tire_eval(&p, rd, &in, s, &o, ds);
+			h = f_plane(in.c[0], in.c[1]);
+			if (side < 0) {
+				dz = fabs(o.h_eff - h);
+				dn = fabs(o.n_eff[0] * 8 + o.n_eff[2]) +
+				    fabs(o.n_eff[1] * 16 - o.n_eff[2]);
+			} else {
+				double off = fabs(o.h_eff - h) +
+				    fabs(o.n_eff[0] * 8 + o.n_eff[2]) +
+				    fabs(o.n_eff[1] * 16 - o.n_eff[2]);
+
+				OK(off > FOOT_MOVED, "footprint (yaw %g): the grid 1 cm "
+				    "short at edge %d moves the effective plane "
+				    "(%.2g)", ang, side, off);
+			}
+			road_free(rd);
+			if (side < 0)
+				OK(dz < FOOT_EXACT_Z && dn < FOOT_EXACT_N,
+				    "footprint (yaw %g, camber 0.06): the ramp "
+				    "gridded over the box alone gives its height "
+				    "(%.2g m) and normal (%.2g) to float32", ang, dz,
+				    dn);
+		}
+	}
+}
+
 static double
 f_cleat(double x, double y)
 {
@@ -976,6 +1068,7 @@ main(void)
 	test_relaxation();
 	test_symmetry_and_moments();
 	test_plane_agreement();
+	test_footprint();
 	test_cleat();
 	test_smoothness();
 	test_belgian_block();
