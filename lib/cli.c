@@ -25,8 +25,8 @@
 
 struct pending_out {
 	FILE *fp;
-	char *final_path; /* NULL: written in place (stdout, device) */
-	char *tmp_path;
+	char *final_path; /* the path as given (NULL: out of memory) */
+	char *tmp_path;   /* NULL: written in place (a device) */
 };
 
 static const char *prog = "roaduq";
@@ -149,13 +149,33 @@ die(const char *fmt, ...)
 	exit(1);
 }
 
+/* The name of an output whose stream has its error flag set (the one a
+ * lib/ writer, which knows no names, failed on), or NULL. */
+static const char *
+failed_output(void)
+{
+	int i;
+
+	for (i = 0; i < CLI_MAX_OUT; i++)
+		if (pending[i].fp && ferror(pending[i].fp))
+			return pending[i].final_path ? pending[i].final_path :
+			    "output";
+	return ferror(stdout) ? "<stdout>" : NULL;
+}
+
 noreturn void
 die_err(const rq_err *e)
 {
+	const char *msg = e->msg[0] ? e->msg : rq_strerror(e->code);
+	const char *out = e->code == RQ_EIO ? failed_output() : NULL;
+	size_t n = out ? strlen(out) : 0;
+
 	if (e->code == RQ_EIO && e->sys_errno == EPIPE)
 		exit(0);
-	fprintf(stderr, "%s: %s\n", prog,
-	    e->msg[0] ? e->msg : rq_strerror(e->code));
+	if (out && strncmp(msg, out, n) == 0 && msg[n] == ':')
+		out = NULL;               /* the message names it already */
+	fprintf(stderr, "%s: %s%s%s\n", prog, out ? out : "", out ? ": " : "",
+	    msg);
 	exit(e->code == RQ_EARG ? 2 : 1);
 }
 
@@ -360,6 +380,7 @@ cli_out_open(const char *path)
 		if (!(fp = fopen(path, "w")))
 			die("%s:", path);
 		pending[i].fp = fp;
+		pending[i].final_path = strdup(path);  /* its name; NULL: "output" */
 		return fp;
 	}
 	slash = strrchr(path, '/');
@@ -436,9 +457,10 @@ cli_out_close(FILE *fp)
 			    pending[i].final_path);
 		sig_tmp_used[i] = 0;
 		free(pending[i].tmp_path);
-		free(pending[i].final_path);
-		pending[i].tmp_path = pending[i].final_path = NULL;
+		pending[i].tmp_path = NULL;
 	}
+	free(pending[i].final_path);
+	pending[i].final_path = NULL;
 }
 
 FILE *

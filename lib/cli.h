@@ -85,7 +85,9 @@ void warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 noreturn void die(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 /* Reports a lib/ error and exits: quietly with 0 for EPIPE, else
- * `program: message` and exit 1. */
+ * `program: message` and exit 1 (2 for RQ_EARG).  An I/O error while an
+ * output (cli_out_open, stdout) has its error flag set is reported as
+ * `program: OUTPUT: message`: lib/ writers know no file names. */
 noreturn void die_err(const rq_err *e);
 
 /* Prints `program: text` and a hint to use --help, then exits 2. */

@@ -5,11 +5,14 @@
 # A test writes only there: tests/run.sh fails a test that changes the tree.
 set -u
 TOP=${RQ_TOP:?run through tests/run.sh}
+# on_exit: shell commands a test adds to run when it exits (an unmount)
+on_exit= own_tmp=
 if [ -z "${TEST_TMP:-}" ]; then
 	TEST_TMP=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-test.XXXXXX") || exit 1
-	trap 'rm -rf "$TEST_TMP"' EXIT
-	trap 'exit 1' INT TERM
+	own_tmp=1
 fi
+trap 'eval "$on_exit"; [ -z "$own_tmp" ] || rm -rf "$TEST_TMP"' EXIT
+trap 'exit 1' INT TERM
 cd "$TEST_TMP" || exit 1
 BB=$TOP/samples/roads/belgian_block.crg
 failed=0
