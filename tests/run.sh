@@ -26,6 +26,9 @@ export PATH="$RQ_BIN:$PATH"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LC_ALL=C
+# Python peers imported as modules (tests/peer) would write __pycache__
+# into the tree
+export PYTHONDONTWRITEBYTECODE=1
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/roaduq-tests.XXXXXX")
 trap 'rm -rf "$work"' EXIT INT TERM

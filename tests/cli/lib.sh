@@ -5,6 +5,7 @@
 # A test writes only there: tests/run.sh fails a test that changes the tree.
 set -u
 TOP=${RQ_TOP:?run through tests/run.sh}
+export PYTHONDONTWRITEBYTECODE=1   # no __pycache__ in tests/peer
 # on_exit: shell commands a test adds to run when it exits (an unmount)
 on_exit= own_tmp=
 if [ -z "${TEST_TMP:-}" ]; then
