@@ -1550,7 +1550,7 @@ mbd_vehicle_road_check(const mbd_vehicle *v, const mbd_system *s,
 
 	for (c = 0; c < 4; c++) {
 		mbd_ubody b;
-		tire_in in;
+		tire_in in = { .c = { 0 } };
 
 		snprintf(nm, sizeof nm, "%s_belt", cname[c]);
 		if (mbd_sim_body(sim, mbd_body_find(s, nm), &b) != RQ_OK)
