@@ -93,20 +93,41 @@ $(O)/bench/%: bench/%.c $(O)/libroaduq.a
 
 unit: $(addprefix $(O)/tests/,$(UNITS))
 
-# libFuzzer target over every road reader and writer (needs clang).
+# libFuzzer targets, one per parser: tests/fuzz/fuzz_<parser>.c, seeds in
+# tests/fuzz/corpus/<parser>/ (needs clang).  The library is built once
+# with the fuzzer's instrumentation, each target linked against it.
 FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 60
-$(O)/fuzz/fuzz_road: tests/fuzz/fuzz_road.c $(LIBSRC) $(wildcard lib/*.h)
-	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
-	    -DRQ_VERSION='"$(VERSION)"' -Ilib -I/usr/include/suitesparse \
-	    -fsanitize=fuzzer,address,undefined $< $(LIBSRC) $(LIBS) -o $@
+FUZZ_FLAGS = -max_len=8192 -timeout=30
+FUZZERS  = $(patsubst tests/fuzz/%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_SAN = -fsanitize=address,undefined -fno-sanitize-recover=undefined
+FUZZ_CFLAGS = -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
+              -DRQ_VERSION='"$(VERSION)"' -Ilib -I/usr/include/suitesparse \
+              $(PKG_CFLAGS) $(FUZZ_SAN)
 
-fuzz: $(O)/fuzz/fuzz_road
-	@mkdir -p $(O)/fuzz/corpus
-	cp tests/fuzz/corpus/* $(O)/fuzz/corpus/
-	$(O)/fuzz/fuzz_road -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
-	    $(O)/fuzz/corpus
+$(O)/fuzz/lib/%.o: lib/%.c $(wildcard lib/*.h) tests/fuzz/nocov.txt
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link \
+	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
+
+$(O)/fuzz/libroaduq.a: $(patsubst lib/%.c,$(O)/fuzz/lib/%.o,$(LIBSRC))
+	@rm -f $@
+	ar rcs $@ $^
+
+$(O)/fuzz/%: tests/fuzz/%.c $(wildcard tests/fuzz/*.h) $(O)/fuzz/libroaduq.a
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Wall -Wextra -fsanitize=fuzzer $< \
+	    $(O)/fuzz/libroaduq.a $(LIBS) -o $@
+
+# every target for FUZZ_SECONDS, one after another, each from its seeds
+# (copied: libFuzzer adds what it finds to the corpus directory)
+fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
+	@set -e; for f in $(FUZZERS); do \
+	    c=$(O)/fuzz/corpus/$${f#fuzz_}; mkdir -p $$c; \
+	    cp tests/fuzz/corpus/$${f#fuzz_}/* $$c/; \
+	    echo "== $$f ($(FUZZ_SECONDS) s)"; \
+	    $(O)/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) \
+	        -artifact_prefix=$(O)/fuzz/$$f- $$c; \
+	done
 
 man: $(MANOUT)
 
@@ -145,7 +166,7 @@ check:
 	@$(MAKE) --no-print-directory depcheck
 	@$(MAKE) --no-print-directory all unit man \
 	    $(addprefix $(O)/bench/,$(BENCHES)) \
-	    $(if $(shell command -v $(FUZZ_CC)),$(O)/fuzz/fuzz_road)
+	    $(if $(shell command -v $(FUZZ_CC)),$(addprefix $(O)/fuzz/,$(FUZZERS)))
 	@RQ_BIN=$(BIN) RQ_UNIT=$(O)/tests RQ_BENCH=$(O)/bench RQ_SAN=$(SAN) \
 	    RQ_MAN=$(O)/man RQ_FUZZ=$(O)/fuzz sh tests/run.sh
 

@@ -1100,6 +1100,8 @@ ens_compute(const ens_src *src, const ens_opts *o, ens_report *rep,
 	rc = RQ_OK;
 out:
 	eng_free(&g);
+	if (rc != RQ_OK)
+		ens_report_free(rep); /* the report only on success */
 	return rc;
 }
 

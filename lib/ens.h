@@ -74,7 +74,8 @@ typedef struct ens_report {
 /* Reads src to its end and writes the tables.  Usage-level problems
  * (an --iso2631 pattern or a --threshold metric that names nothing, an
  * envelope level the ensemble is too small for) are RQ_EARG before
- * anything is written. */
+ * anything is written.  rep is filled on success only (free it with
+ * ens_report_free); on an error nothing is left to free. */
 int ens_compute(const ens_src *src, const ens_opts *o, ens_report *rep,
     rq_err *e);
 

@@ -119,9 +119,10 @@ run_line(struct run *r, size_t bufsize, const char **line, const char **end,
 	int rc;
 
 	for (;;) {
-		char *s = r->buf + r->pos, *nl = r->len > r->pos ?
-		    memchr(s, '\n', r->len - r->pos) : NULL;
-		if (nl || (r->eof && r->len > r->pos)) {
+		/* no pointer arithmetic on a buffer not yet allocated */
+		char *s = r->len > r->pos ? r->buf + r->pos : NULL;
+		char *nl = s ? memchr(s, '\n', r->len - r->pos) : NULL;
+		if (nl || (r->eof && s)) {
 			char *stop = nl ? nl : r->buf + r->len;
 			if (!nl)
 				r->buf[r->len++] = '\n'; /* room kept by run_fill */

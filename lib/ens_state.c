@@ -20,6 +20,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <zlib.h>
 
 #include "csvio.h"
@@ -211,6 +212,7 @@ state_open(struct state *s, rq_err *e)
 	unsigned char h[HEADER_SIZE], l[4], *nb = NULL;
 	const unsigned char *p, *end;
 	uint32_t nlen, nmeta, i;
+	struct stat st;
 	int rc;
 
 	if (!(s->fp = fopen(s->path, "rb")))
@@ -230,10 +232,23 @@ state_open(struct state *s, rq_err *e)
 	s->nruns = le_get32(h + 16);
 	s->nchan = le_get32(h + 20);
 	nlen = le_get32(h + 24);
+	/* each name takes at least its 4-byte length (nmeta 4 more) */
 	if (le_get32(h + 12) != 0 || s->nruns < 1 || s->nchan < 1 ||
-	    s->nruns > COUNT_MAX || s->nchan > COUNT_MAX || nlen > NAMES_MAX)
+	    s->nruns > COUNT_MAX || s->nchan > COUNT_MAX || nlen > NAMES_MAX ||
+	    4 * ((uint64_t)s->nruns + s->nchan) + 4 > nlen)
 		return rq_err_set(e, RQ_EDATA, "%s: bad header fields",
 		    s->path);
+	/* a file must hold the names, the trailer and any step it has:
+	 * checked before the header's counts size an allocation */
+	if (fstat(fileno(s->fp), &st) == 0 && S_ISREG(st.st_mode)) {
+		uint64_t size = (uint64_t)st.st_size, fixed = HEADER_SIZE +
+		    (uint64_t)nlen + 4 + TRAILER_SIZE;
+		if (size < fixed || (size > fixed && size - fixed < 8 +
+		    8 * (uint64_t)s->nchan * s->nruns))
+			return rq_err_set(e, RQ_EDATA, "%s: truncated in the %s "
+			    "(not an ens-state file, or cut short)", s->path,
+			    size < fixed ? "names" : "steps");
+	}
 	if (!(nb = malloc(nlen ? nlen : 1)) ||
 	    !(s->chan = calloc(s->nchan, sizeof *s->chan)) ||
 	    !(s->run = calloc(s->nruns, sizeof *s->run)) ||
