@@ -128,6 +128,35 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	csvio_reader_free(r);
 }
 
+/* RQ_EARG with the estimate in e if a dense fit of kind would not fit
+ * in physical memory: 8 n^2 bytes for each thread's covariance, and for
+ * the Fisher information a derivative matrix per kernel parameter and
+ * one per estimated parameter (grf_lik.c); else 0.  Checked before any
+ * fitting.  The Kronecker path on gridded data needs only the grid's
+ * factors. */
+static int
+memory_refusal(const grf_data *d, grf_kind kind, const grf_fit_opts *o,
+    rq_err *e)
+{
+	long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+	size_t nx, ny;
+	grf_kernel k;
+	double need, have = (double)pages * (double)psz;
+
+	if (pages <= 0 || psz <= 0 || grf_kernel_init(&k, kind, d->dim) != 0 ||
+	    (o->path != GRF_PATH_DENSE && grf_kernel_separable(kind) &&
+	    grf_data_grid(d, &nx, &ny)))
+		return 0;
+	need = 8.0 * (double)d->n * (double)d->n * (o->threads + 2 * k.np +
+	    (o->est_nugget ? 1 : 0));
+	if (need <= have)
+		return 0;
+	return rq_err_set(e, RQ_EARG, "%s: %zu points on the dense path need "
+	    "about %.1f GiB, more than the %.1f GiB of memory; use gridded data "
+	    "with a separable kernel or fewer points", grf_kind_name(kind),
+	    d->n, need / (1 << 30), have / (1 << 30));
+}
+
 struct ranked {
 	grf_kind kind;
 	grf_fit fit;
@@ -314,11 +343,14 @@ main(int argc, char **argv)
 		    cli_in_name(in_path), merged);
 	free(lines);
 
+	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
+		die_err(&e);
 	if (all) {
 		for (i = 0; i < GRF_NKINDS; i++) {
 			rk[nk].kind = (grf_kind)i;
 			o.kind = (grf_kind)i;
-			rk[nk].ok = grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
+			rk[nk].ok = memory_refusal(&d, o.kind, &o, &e) == 0 &&
+			    grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
 			if (!rk[nk].ok)
 				snprintf(rk[nk].err, sizeof rk[nk].err, "%.255s", e.msg);
 			else if (best < 0 || criterion(&rk[nk].fit, sel) <
