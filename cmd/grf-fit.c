@@ -114,6 +114,8 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	}
 	if (e->code < 0)
 		die_err(e);
+	if (d->n == 0)
+		die("%s: no data rows", name);
 	u = kv_get(csvio_meta(r), "units");
 	*unit = unit_opt > 0 ? unit_opt : (u && strcmp(u, "ft") == 0) ? FT : 1;
 	if (u && strcmp(u, "ft") != 0 && strcmp(u, "m") != 0)

@@ -307,7 +307,10 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 			return rq_err_set(e, RQ_EDATA, "%s: missing key '%s'", name,
 			    t->p[k].key);
 	if (!(v->m_chassis > 0) || !(v->m_rack > 0))
-		return rq_err_set(e, RQ_EDATA, "%s: masses must be positive", name);
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': a mass must be "
+		    "positive, got %g", name, v->m_chassis > 0 ?
+		    "steering.rack.mass" : "chassis.mass", v->m_chassis > 0 ?
+		    v->m_rack : v->m_chassis);
 	for (a = 0; a < 2; a++) {
 		vh_axle *x = &v->ax[a];
 		const char *an = a ? "rear" : "front";
