@@ -379,6 +379,16 @@ main(int argc, char **argv)
 		setd(&meta, "settle", settle);
 		setd(&meta, "settle_rtol", srtol);
 		setd(&meta, "settle_atol", satol);
+		{
+			int si;
+			double sr;
+			kv_set(&meta, "equilibrium", mbd_vehicle_equilibrium(veh, &si,
+			    &sr), NULL);
+			if (settle == 0) {
+				kv_setf(&meta, NULL, "statics_iterations", "%d", si);
+				setd(&meta, "statics_residual", sr);
+			}
+		}
 		if (have_rinfo) {
 			kv_set(&meta, "road", rpath ? rpath : "<stdin>", NULL);
 			kv_setf(&meta, NULL, "road_index", "%llu",

@@ -198,6 +198,17 @@ int mbd_system_alias(mbd_system *s, const char *alias, const char *target,
 
 /* Index of the body named name, or -1. */
 int mbd_body_find(const mbd_system *s, const char *name);
+/* Static equilibrium (mbd_static.c): moves the bodies' initial poses
+ * to where every body's forces balance at rest (all velocities and
+ * derivatives zero, the user elements at their initial auxiliary
+ * states) and the constraints hold, by Newton from the given poses.
+ * freed[k] = { body, component } leaves a balance row out: components
+ * 0..2 the force along ground x, y, z, 3..5 the torque about the body's
+ * x, y, z axes; those directions are then free (minimum-norm steps).
+ * iters: Newton iterations; resid: the largest force row left, over the
+ * weight.  RQ_ECOMPUTE when Newton fails, RQ_EARG, RQ_ENOMEM. */
+int mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
+    int *iters, double *resid, rq_err *e);
 /* Total mass of the bodies, kg. */
 double mbd_system_mass(const mbd_system *s);
 /* Overrides the initial velocity v0 (ground) and angular velocity w0

@@ -68,6 +68,7 @@ typedef struct vh_driver {
 	double speed, lateral;
 	double kp, ki, tmax;
 	double kp_s, ki_s, t_fast;  /* the settle's speed loop, until t_fast */
+	int at_rest;                /* the statics: no drive torque */
 	double ky, kpsi, servo_k, servo_c, travel;
 	double rack0[3];   /* rack CoM relative to the chassis CoM, chassis axes */
 } vh_driver;
@@ -86,12 +87,16 @@ struct mbd_vehicle {
 	vh_driver drv;
 	double settle, settle_rtol, settle_atol, rtol, atol, vatol_scale, dt_out,
 	    h_max;
+	int equil;            /* VH_STATICS or VH_SETTLE (run.equilibrium) */
+	int statics_iters;    /* of the last build */
+	double statics_resid;
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
 };
 
 enum { P_NUM, P_VEC, P_TAB, P_INT };
+enum { VH_STATICS, VH_SETTLE };
 
 typedef struct vh_param {
 	char key[48];
@@ -251,6 +256,16 @@ set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
 			if (tire_param_set(&v->ax[k].tire, key + 5, val, &te) != RQ_OK)
 				return rq_err_set(e, RQ_EDATA, "%s: key '%s': %s", where,
 				    key, te.msg);
+		return RQ_OK;
+	}
+	if (!strcmp(key, "run.equilibrium")) {
+		if (!strcmp(val, "statics"))
+			v->equil = VH_STATICS;
+		else if (!strcmp(val, "settle"))
+			v->equil = VH_SETTLE;
+		else
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': statics or "
+			    "settle expected, got '%s'", where, key, val);
 		return RQ_OK;
 	}
 	for (k = 0; k < t->n; k++)
@@ -520,7 +535,15 @@ mbd_vehicle_free(mbd_vehicle *v)
 double
 mbd_vehicle_settle(const mbd_vehicle *v)
 {
-	return v->settle;
+	return v->equil == VH_SETTLE ? v->settle : 0;
+}
+
+const char *
+mbd_vehicle_equilibrium(const mbd_vehicle *v, int *iters, double *resid)
+{
+	*iters = v->statics_iters;
+	*resid = v->statics_resid;
+	return v->equil == VH_SETTLE ? "settle" : "statics";
 }
 
 void
@@ -625,6 +648,13 @@ drive_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
 	double vx, T, ax[3], kp = d->kp, ki = d->ki;
 	int k, i;
 
+	if (d->at_rest) {
+		/* the statics: the vehicle at rest, not driven */
+		sdot[0] = 0;
+		if (out)
+			out[0] = out[1] = 0;
+		return 0;
+	}
 	if (t < d->t_fast) {
 		kp = d->kp_s;
 		ki = d->ki_s;
@@ -1249,7 +1279,7 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 	/* chassis frame: the front axle at x = start - V settle, the design
 	 * wheel centres at the loaded radius above the road */
 	defl = mbd_vehicle_mass(v) * VH_G / 4 / f->tire.cz;
-	w.C[0] = r->start - f->loc[0] - r->speed * v->settle;
+	w.C[0] = r->start - f->loc[0] - r->speed * mbd_vehicle_settle(v);
 	w.C[1] = r->lateral;
 	for (a = 0; a < 4; a++)
 		corner_static(v, a, &ps[a]);
@@ -1301,6 +1331,35 @@ alias(mbd_system *s, const char *a, const char *t, rq_err *e)
 	return mbd_system_alias(s, a, t, e);
 }
 
+/* The static equilibrium on the road (mbd_system_statics), the
+ * vehicle at rest and not driven, from the estimated pose of
+ * corner_static: the chassis free in height, pitch and roll, its
+ * position along and across the road and its yaw held (their balance
+ * rows left out: at rest only the tread forces of rolling would hold a
+ * chassis on a sloped patch), and each wheel's spin free (the drive
+ * torque is off).  The velocities stay those of the run. */
+static int
+vehicle_statics(mbd_vehicle *v, mbd_system *s, rq_err *e)
+{
+	int fr[7][2], c, rc;
+	char nm[32];
+
+	fr[0][0] = fr[1][0] = fr[2][0] = mbd_body_find(s, "chassis");
+	fr[0][1] = 0;
+	fr[1][1] = 1;
+	fr[2][1] = 5;
+	for (c = 0; c < 4; c++) {
+		snprintf(nm, sizeof nm, "%s_wheel", cname[c]);
+		fr[3 + c][0] = mbd_body_find(s, nm);
+		fr[3 + c][1] = 4;   /* the spin axis, body y */
+	}
+	v->drv.at_rest = 1;
+	rc = mbd_system_statics(s, (const int (*)[2])fr, 7, &v->statics_iters,
+	    &v->statics_resid, e);
+	v->drv.at_rest = 0;
+	return rc;
+}
+
 int
 mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
     mbd_system **out, rq_err *e)
@@ -1324,7 +1383,8 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		if (r->contact >= 0)
 			v->ax[k].tire.contact = r->contact;
 	/* the road height where the front axle starts the settle */
-	road_eval(rd, r->start - r->speed * v->settle, r->lateral, &zr, &dx,
+	road_eval(rd, r->start - r->speed * mbd_vehicle_settle(v), r->lateral,
+	    &zr, &dx,
 	    &dy, &mu);
 	if (build_text(v, r, zr, &mb) != 0) {
 		free(mb.p);
@@ -1367,7 +1427,8 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		const char *sb[2] = { "chassis", "rack" };
 		const char *sout[3] = { "force", "travel", "command" };
 		/* the integral term starts at the steady torque estimate, the
-		 * rolling resistance rr W r_s of the four tires (P control
+		 * rolling resistance rr W r_s of the four tires at the speed
+		 * (smoothed through standstill as the tire's own; P control
 		 * alone: none); during the first three quarters of the settle
 		 * the loop is critically damped at VH_SETTLE_OMEGA (the
 		 * vehicle's mass on the rolling radius, the wheels' spin
@@ -1375,13 +1436,14 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		 * died out when the output starts */
 		const tire_params *tp = &v->ax[0].tire;
 		double W = mbd_vehicle_mass(v) * VH_G, rs = tp->r0 - W / 4 / tp->cz;
-		double z0 = v->drv.ki > 0 ? tp->rr * W * rs : 0, Mr = W / VH_G * rs;
+		double z0 = v->drv.ki > 0 ? tp->rr * W * rs * tire_rr_factor(r->speed) :
+		    0, Mr = W / VH_G * rs;
 		for (k = 0; k < 2; k++)
 			Mr += 2 * (v->ax[k].J_spindle[1] + v->ax[k].J_wheel[1]) / rs;
 		v->drv.kp_s = 2 * VH_SETTLE_OMEGA * Mr;
 		v->drv.ki_s = v->drv.ki > 0 ? VH_SETTLE_OMEGA * VH_SETTLE_OMEGA * Mr :
 		    0;
-		v->drv.t_fast = 0.75 * v->settle;
+		v->drv.t_fast = 0.75 * mbd_vehicle_settle(v);
 		if ((rc = mbd_system_add_user(s, "driver", db, 9, 1, &z0, 2, dout,
 		    drive_fn, &v->drv, e)) != RQ_OK)
 			goto fail;
@@ -1435,6 +1497,10 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 	if ((rc = alias(s, "drive_torque", "driver.torque", e)) != RQ_OK ||
 	    (rc = alias(s, "rack_force", "steer.force", e)) != RQ_OK ||
 	    (rc = alias(s, "rack_travel", "steer.travel", e)) != RQ_OK)
+		goto fail;
+	v->statics_iters = 0;
+	v->statics_resid = 0;
+	if (v->equil == VH_STATICS && (rc = vehicle_statics(v, s, e)) != RQ_OK)
 		goto fail;
 	*out = s;
 	return RQ_OK;

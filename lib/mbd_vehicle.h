@@ -57,8 +57,14 @@ int mbd_vehicle_build(mbd_vehicle *v, const road *rd,
     const mbd_vehicle_run *r, mbd_system **out, rq_err *e);
 
 /* The settle time before the output starts (the vehicle file's
- * run.settle, s), and the solver settings of the file. */
+ * run.settle, s, with run.equilibrium = settle; 0 with the default
+ * statics), and the solver settings of the file. */
 double mbd_vehicle_settle(const mbd_vehicle *v);
+/* run.equilibrium, "statics" or "settle"; for the statics the Newton
+ * iterations and the force residual over the weight of the last
+ * mbd_vehicle_build. */
+const char *mbd_vehicle_equilibrium(const mbd_vehicle *v, int *iters,
+    double *resid);
 /* The settle's tolerances (run.settle_rtol, run.settle_atol): the settle
  * only has to reach the equilibrium, not to follow it accurately. */
 void mbd_vehicle_settle_tol(const mbd_vehicle *v, double *rtol, double *atol);

@@ -579,6 +579,12 @@ out_clear(tire_out *o)
 	o->n_eff[2] = 1;
 }
 
+double
+tire_rr_factor(double v)
+{
+	return v / sqrt(v * v + TIRE_RR_V * TIRE_RR_V);
+}
+
 int
 tire_eval(const tire_params *p, const road *rd, const tire_in *in,
     const double *s, tire_out *out, double *ds)
@@ -705,8 +711,7 @@ tire_eval(const tire_params *p, const road *rd, const tire_in *in,
 	 * by the pneumatic trail (aligning torque -trail fy), fz ahead of it
 	 * by rr r_s (rolling resistance torque -rr fz r_s sign(Omega),
 	 * smoothed); moment about the centre = sum of r x F. */
-	murs = p->rr * rs * (omega * rd_) / sqrt(omega * rd_ * omega * rd_ +
-	    TIRE_RR_V * TIRE_RR_V);
+	murs = p->rr * rs * tire_rr_factor(omega * rd_);
 	{
 		double Fx[3], Fy[3], Fz[3], ry[3], rz[3], m[3];
 

@@ -139,6 +139,10 @@ typedef struct tire_out {
 int tire_steady(const tire_params *p, double fz, double sx, double sy,
     double mu_road, double *fx, double *fy);
 
+/* The rolling resistance's share at the rolling speed v (m/s): v /
+ * sqrt(v^2 + 0.25^2), sign(v) smoothed through standstill. */
+double tire_rr_factor(double v);
+
 /* Pure function: forces from the body state, the road and the relaxation
  * states s[0..nstate); ds[0..nstate) receives ds/dt.  Returns 0, or 1 when
  * the state is impossible (non-finite).  No allocation, thread-safe. */

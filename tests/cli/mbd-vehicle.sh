@@ -1,13 +1,18 @@
 # mbd-run -V: the full vehicle (samples/vehicles/hmmwv.ini) end to end.
-#   - static equilibrium on a flat road: the four tire loads sum to the
-#     weight (0.1 %), left = right (1e-9), the front/rear split is the
-#     moment balance about the contact points (0.1 %); the start pose is
-#     within stated bounds of it;
+#   - static equilibrium on a flat road (the statics solve, the default):
+#     the four tire loads sum to the weight (0.1 %), left = right (1e-9),
+#     the front/rear split is the moment balance about the contact points
+#     (0.1 %); the estimated start pose is within stated bounds of it;
+#   - the statics against a long, tight settle on a road of four
+#     plateaus (the chassis pitched and rolled): tire loads and LCA
+#     bushing loads equal to 1e-6; the statics takes few Newton
+#     iterations; a bad run.equilibrium is refused;
 #   - a laterally symmetric road gives mirror-identical left/right
 #     channels;
 #   - flat road at constant speed: after the settle the chassis vertical
 #     acceleration and the bushing loads hold still (stated bounds), the
-#     speed is held;
+#     speed is held; from the statics the start transient (rolling
+#     resistance and drive torque set in) has died out to 1 % by 0.6 s;
 #   - a half-sine cleat: the enveloping tire's effective height rises over
 #     a length of the order of the contact patch, the point tire's over
 #     the cleat's; the peak load lies in a band around the quasi-static
@@ -69,7 +74,7 @@ for c in fl fr rl rr; do
 done
 
 # --- static equilibrium on a flat road -----------------------------------
-mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
+mbd-run -V "$V" --flat --speed 0 -t 0.2 --dt-out 0.1 \
     -c "*_tire_fz,*_tire_cpx,*_spring_length,cg_z,$BODIES" -o st.csv
 r=$(py "
 d = rd('st.csv'); m = float(meta('st.csv', 'total_mass')); W = m * 9.81
@@ -115,8 +120,8 @@ check "static: front/rear split = moment balance about the contacts within 0.1 %
 
 # the start pose is an estimate of the static one (the design pose is
 # 50 mm of spring and 100 mm of chassis height away from it)
-mbd-run -V "$V" --flat --speed 0 --set run.settle=0 -t 0.001 \
-    -c "*_spring_length,cg_z" -o start.csv
+mbd-run -V "$V" --flat --speed 0 --set run.equilibrium=settle \
+    --set run.settle=0 -t 0.001 -c "*_spring_length,cg_z" -o start.csv
 r=$(py "
 a = rd('start.csv'); b = rd('st.csv')
 print('%.3g %.3g' % (max(abs(a[c + '_spring_length'][0] - b[c + '_spring_length'][-1])
@@ -125,8 +130,43 @@ set -- $r
 check "start pose: spring lengths within 5 mm of the settled ones ($1 m)" py "exit(0 if $1 < 5e-3 else 1)"
 check "start pose: chassis height within 3 mm of the settled one ($2 m)" py "exit(0 if $2 < 3e-3 else 1)"
 
+# --- the statics against a settle ------------------------------------------
+# four plateaus, one under each wheel (FL 30, FR 10, RL 0, RR 20 mm), the
+# steps between the axles and on the centre line: at rest the contact
+# patches are level, so an exact equilibrium exists with no tread
+# forces.  The settle's reference: 8 s at rtol 1e-8, the steering loop
+# off (else the chassis' drift in yaw while it settles steers the
+# wheels) and a viscous tread (v_low 20 m/s: no tread preload from the
+# suspension's scrub survives the settle); neither changes the statics.
+py "
+write_grid('plat.csv', [-3 + 0.05 * i for i in range(121)], [-1.5 + 0.05 * j for j in range(61)],
+    lambda xi, yi: (0.03 if yi > 0 else 0.01) if xi > 0 else (0.0 if yi > 0 else 0.02))
+"
+road-to-rgr -o plat.rgrd plat.csv
+X="--set driver.ky=0 --set driver.kpsi=0 --set tire.v_low=20"
+mbd-run -V "$V" -r plat.rgrd --start 1.689 --speed 0 -t 0.001 $X \
+    -c '*_tire_fz,*_lca_*_f?,pitch,roll' -o plat-statics.csv
+mbd-run -V "$V" -r plat.rgrd --start 1.689 --speed 0 -t 0.001 $X \
+    --set run.equilibrium=settle --set run.settle=8 --set run.settle_rtol=1e-8 \
+    --set run.settle_atol=1e-10 -c '*_tire_fz,*_lca_*_f?,pitch,roll' -o plat-settle.csv
+r=$(py "
+a = rd('plat-statics.csv'); b = rd('plat-settle.csv')
+t = max(abs(a[k][0] / b[k][0] - 1) for k in a if k.endswith('_tire_fz'))
+l = max(abs(a[k][0] - b[k][0]) for k in a if '_lca_' in k) / max(abs(b[k][0]) for k in b if '_lca_' in k)
+print('%.3g %.3g %.3g %.3g %s' % (t, l, abs(a['pitch'][0]), abs(a['roll'][0]),
+    meta('plat-statics.csv', 'statics_iterations')))")
+set -- $r
+check "statics = settle: the tire loads to 1e-6 relative ($1), pitched and rolled ($3, $4 rad)" \
+    py "exit(0 if $1 < 1e-6 and $3 > 1e-3 and $4 > 1e-3 else 1)"
+check "statics = settle: the LCA bushing loads to 1e-6 of the largest ($2)" py "exit(0 if $2 < 1e-6 else 1)"
+check "statics: $5 Newton iterations (<= 8)" py "exit(0 if 0 < $5 <= 8 else 1)"
+check "metadata: equilibrium = statics by default, settle on request" sh -c \
+    "grep -q '^# equilibrium = statics' plat-statics.csv && grep -q '^# equilibrium = settle' plat-settle.csv"
+expect 1 "run.equilibrium.*statics or settle" "a bad run.equilibrium" \
+    mbd-run -V "$V" --flat -t 0.1 --set run.equilibrium=relax
+
 # --- flat road, constant speed ------------------------------------------
-mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 \
+mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 --set run.equilibrium=settle \
     -c 'cg_vx,cg_az,cg_y,yaw,fl_lca_front_fz,rl_lca_rear_fz,fl_tire_fz' -o fl.csv
 r=$(py "
 d = rd('fl.csv')
@@ -139,6 +179,14 @@ check "flat road, 10 m/s: |cg_az| < 0.05 m/s^2 after the settle ($1)" py "exit(0
 check "flat road, 10 m/s: LCA bushing vertical loads vary by < 1 % ($2)" py "exit(0 if $2 < 0.01 else 1)"
 check "flat road: the speed is held within 0.1 m/s ($3)" py "exit(0 if $3 < 0.1 else 1)"
 check "flat road: the path is held within 1 mm ($4)" py "exit(0 if $4 < 1e-3 else 1)"
+mbd-run -V "$V" --flat --speed 10 -t 1 --dt-out 0.005 \
+    -c 'cg_vx,cg_az,cg_y,yaw,fl_lca_front_fz,rl_lca_rear_fz,fl_tire_fz' -o fl-statics.csv
+r=$(py "
+a = rd('fl-statics.csv'); b = rd('fl.csv'); late = a['t'] > 0.6
+print('%.3g' % max(abs(a[k][late] - b[k][late]).max() / abs(b[k]).max()
+    for k in ('fl_lca_front_fz', 'rl_lca_rear_fz', 'fl_tire_fz')))")
+check "flat road from the statics: loads within 1 % of the settled ones after 0.6 s ($r)" \
+    py "exit(0 if $r < 0.01 else 1)"
 
 # --- roads made here: x,y,z CSV grids through road-to-rgr ------------------
 # a laterally symmetric road: bumps and a cross-slope pattern even in y
@@ -149,7 +197,6 @@ write_grid('sym.csv', [-2 + 0.02 * i for i in range(901)], [-1.5 + 0.05 * j for 
 "
 road-to-rgr -o sym.rgrd sym.csv
 mbd-run -V "$V" -r sym.rgrd --start 0 -t 1 --dt-out 0.01 -o sym.out.csv \
-    --set run.settle=1 \
     -c '*_lca_*_f?,*_uca_*_f?,*_spring_*,*_shock_*,*_tire_*,*_wheel_travel,cg_y,roll,yaw'
 r=$(py "
 d = rd('sym.out.csv')
@@ -212,7 +259,6 @@ check "cleat: the response does not depend on the output step (worst $r)" py "ex
 for tol in 1 2 100; do
 	rt=$(py "print(1e-4 / $tol)"); at=$(py "print(1e-6 / $tol)")
 	mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.6 --dt-out 0.002 --rtol $rt --atol $at \
-	    --set run.settle=1 \
 	    -c '*_lca_*_f?' -o conv-$tol.csv
 done
 for tol in 2 100; do
@@ -224,10 +270,10 @@ print('%.3g' % max(rms(a[k] - b[k]) / rms(b[k]) for k in a if k != 't'))")
 done
 
 # --- the coloured finite-difference Jacobian on the vehicle -------------------
-mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 --set run.settle=0.5 \
+mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 \
     -c '*_lca_*_fz' -o jac-an.csv
 check "the coloured FD Jacobian runs the vehicle" \
-    mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 --set run.settle=0.5 \
+    mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.3 --dt-out 0.002 \
     --jacobian fd -c '*_lca_*_fz' -o jac-fd.csv
 r=$(py "
 a = rd('jac-an.csv'); b = rd('jac-fd.csv')
@@ -238,7 +284,7 @@ check "FD and analytic Jacobians give the same LCA loads within 1 % RMS ($r)" \
 # --- metadata, determinism ----------------------------------------------------
 check "metadata: total_mass, the vehicle digest, solver statistics" sh -c \
     "grep -q '^# total_mass = ' st.csv && grep -q '^# vehicle_crc32 = ' st.csv && grep -q '^# jacobian_evals = ' st.csv"
-mbd-run -V "$V" --flat --speed 0 --set run.settle=3 -t 0.2 --dt-out 0.1 \
+mbd-run -V "$V" --flat --speed 0 -t 0.2 --dt-out 0.1 \
     -c "*_tire_fz,*_tire_cpx,*_spring_length,cg_z,$BODIES" -o st2.csv
 check "deterministic: the same run writes the same rows" sh -c \
     "grep -v wall_time st.csv > a.txt; grep -v wall_time st2.csv > b.txt; cmp -s a.txt b.txt"

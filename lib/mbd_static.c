@@ -1,0 +1,285 @@
+/*
+ * mbd_static.c — static equilibrium of a system: Newton on the GGL
+ * residual of mbd_dae.c with every velocity, acceleration and
+ * derivative zero.  Then the kinematic rows hold with mu = 0 and the
+ * velocity-constraint rows with v = 0; what is left is the force balance
+ * of each body (its dynamic rows: Q(q, 0) = Phi_x^T lambda, the user
+ * elements' loads at their initial auxiliary states included), the
+ * position constraints Phi(q) = 0 and the Euler-parameter
+ * normalisation, in the unknowns q and lambda (Haug, Computer-Aided
+ * Kinematics and Dynamics of Mechanical Systems, 1989, sec. 9.3:
+ * equilibrium analysis).
+ *
+ * Balance rows the caller names free are left out (a vehicle's chassis
+ * along and across the road and in yaw, which the road cannot hold
+ * without the tread forces of rolling, and each wheel's spin): the
+ * system is then underdetermined in as many directions, and each Newton
+ * step is the minimum-norm least-squares correction (mbd_ic_lsq), so
+ * the free coordinates move only as far as the others need them to.
+ * The Jacobian is the DAE's own dF/dy (cj = 0; the user elements' blocks
+ * by finite differences), dense: a few hundred unknowns.
+ */
+#include "mbd_int.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+/* Newton stops when the force rows are below this fraction of the
+ * weight, the position constraints below MBD_STATIC_PHI (m) and the
+ * normalisation below MBD_STATIC_PHI, or when a step stops reducing
+ * them (round-off). */
+#define MBD_STATIC_FTOL 1e-12
+#define MBD_STATIC_PHI 1e-13
+#define MBD_STATIC_MAXIT 40
+
+/* Scales the rows of the m x n column-major A (and b) to a largest entry
+ * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
+ * 7e7 N/m bushings, constraints in metres and multipliers in newtons
+ * differ by 1e9, beyond the row-dependence test of mbd_ic_lsq. */
+static void
+equilibrate(int m, int n, double *A, double *b, double *cs)
+{
+	int i, j;
+
+	for (i = 0; i < m; i++) {
+		double r = 0;
+		for (j = 0; j < n; j++)
+			r = fmax(r, fabs(A[(size_t)j * m + i]));
+		if (r > 0) {
+			for (j = 0; j < n; j++)
+				A[(size_t)j * m + i] /= r;
+			b[i] /= r;
+		}
+	}
+	for (j = 0; j < n; j++) {
+		double c = 0;
+		for (i = 0; i < m; i++)
+			c = fmax(c, fabs(A[(size_t)j * m + i]));
+		cs[j] = c > 0 ? 1 / c : 1;
+		for (i = 0; i < m; i++)
+			A[(size_t)j * m + i] *= cs[j];
+	}
+}
+
+/* Solves A x = b in place (x into b) by Gaussian elimination with
+ * partial pivoting, A n x n column-major (overwritten).  -1 when a pivot
+ * is zero. */
+static int
+lu_solve(int n, double *A, double *b)
+{
+	int i, j, k;
+
+	for (k = 0; k < n; k++) {
+		int piv = k;
+		double *ck = A + (size_t)k * n;
+		for (i = k + 1; i < n; i++)
+			if (fabs(ck[i]) > fabs(ck[piv]))
+				piv = i;
+		if (ck[piv] == 0)
+			return -1;
+		if (piv != k) {
+			double t;
+			for (j = k; j < n; j++) {
+				double *cj = A + (size_t)j * n;
+				t = cj[k];
+				cj[k] = cj[piv];
+				cj[piv] = t;
+			}
+			t = b[k];
+			b[k] = b[piv];
+			b[piv] = t;
+		}
+		for (i = k + 1; i < n; i++)
+			ck[i] /= ck[k];
+		for (j = k + 1; j < n; j++) {
+			double *cj = A + (size_t)j * n, f = cj[k];
+			if (f != 0)
+				for (i = k + 1; i < n; i++)
+					cj[i] -= f * ck[i];
+		}
+		for (i = k + 1; i < n; i++)
+			b[i] -= ck[i] * b[k];
+	}
+	for (k = n - 1; k >= 0; k--) {
+		b[k] /= A[(size_t)k * n + k];
+		for (i = 0; i < k; i++)
+			b[i] -= A[(size_t)k * n + i] * b[k];
+	}
+	return 0;
+}
+
+int
+mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
+    int *iters, double *resid, rq_err *e)
+{
+	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it;
+	long n, i, j;
+	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
+	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, W, moved, prev = HUGE_VAL;
+	long *row = NULL, *col = NULL;
+	char *drop = NULL;
+	mbd_dae *d = NULL;
+	int rc = RQ_OK;
+
+	*iters = 0;
+	*resid = 0;
+	if (!(q = malloc(7 * ((size_t)nb + 1) * sizeof *q)))
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
+	for (b = 0; b < nb; b++) {
+		v3_copy(q + 7 * b, s->body[b].r0);
+		memcpy(q + 7 * b + 3, s->body[b].p0, 4 * sizeof(double));
+	}
+	if ((rc = mbd_ic_assemble(s, 0, q, &ic_it, &moved, e)) != RQ_OK ||
+	    (rc = mbd_dae_new(&d, s, e)) != RQ_OK)
+		goto out;
+	nk = s->nkept;
+	n = mbd_dae_size(d);
+	nc = 7 * nb + nk;
+	y = calloc((size_t)n, sizeof *y);
+	yp = calloc((size_t)n, sizeof *yp);
+	F = malloc((size_t)n * sizeof *F);
+	J = malloc((size_t)n * (size_t)n * sizeof *J);
+	row = malloc((size_t)n * sizeof *row);
+	col = malloc((size_t)nc * sizeof *col);
+	drop = calloc(6 * (size_t)nb + 1, 1);
+	A = malloc((size_t)nc * (size_t)nc * sizeof *A);
+	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
+	x = malloc((size_t)nc * sizeof *x);
+	cs = malloc((size_t)nc * sizeof *cs);
+	if (!y || !yp || !F || !J || !row || !col || !drop || !A || !rhs || !x ||
+	    !cs) {
+		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
+		goto out;
+	}
+	for (k = 0; k < nfree; k++) {
+		if (freed[k][0] < 0 || freed[k][0] >= nb || freed[k][1] < 0 ||
+		    freed[k][1] > 5) {
+			rc = rq_err_set(e, RQ_EARG, "statics: no such free "
+			    "coordinate (body %d, component %d)", freed[k][0],
+			    freed[k][1]);
+			goto out;
+		}
+		drop[6 * freed[k][0] + freed[k][1]] = 1;
+	}
+	/* the equations: kept balance rows, Phi, normalisation */
+	for (b = 0; b < nb; b++)
+		for (k = 0; k < 6; k++)
+			if (!drop[6 * b + k])
+				row[m++] = mbd_iv(nb, b) + k;
+	for (k = 0; k < nk; k++)
+		row[m++] = mbd_imu(nb, nk, k);
+	for (b = 0; b < nb; b++)
+		row[m++] = mbd_imun(nb, nk, b);
+	if (m + nfree != nc) {
+		rc = rq_err_set(e, RQ_EARG, "statics: %d equations and %d held "
+		    "coordinates for %d unknowns", m, nfree, nc);
+		goto out;
+	}
+	/* the unknowns: q and lambda */
+	for (j = 0; j < 7L * nb; j++)
+		col[j] = j;
+	for (k = 0; k < nk; k++)
+		col[7 * nb + k] = mbd_il(nb, k);
+	memcpy(y, q, 7 * (size_t)nb * sizeof *y);
+	for (k = 0; k < s->nu; k++)
+		if (s->us[k].naux)
+			memcpy(y + mbd_iaux(nb, nk, s->us[k].aux0), s->us[k].s0,
+			    (size_t)s->us[k].naux * sizeof *y);
+	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
+	if (!(W > 0))
+		W = 1;
+	for (it = 0;; it++) {
+		double fmax = 0, pmax = 0, worst;
+		if (mbd_dae_residual(d, 0, y, yp, F) != 0) {
+			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
+			    "singular or not finite at Newton iteration %d", it);
+			goto out;
+		}
+		for (i = 0; i < m; i++) {
+			double a = fabs(F[row[i]]);
+			if (row[i] < 13L * nb) {
+				if (a > fmax)
+					fmax = a;
+			} else if (a > pmax) {
+				pmax = a;
+			}
+		}
+		worst = fmax / (W * MBD_STATIC_FTOL) > pmax / MBD_STATIC_PHI ?
+		    fmax / (W * MBD_STATIC_FTOL) : pmax / MBD_STATIC_PHI;
+		*resid = fmax / W;
+		if (worst <= 1)
+			break;
+		/* round-off: a step that no longer halves the residual ends
+		 * it once it is near the tolerance */
+		if (worst > 0.5 * prev && worst < 1e4)
+			break;
+		if (it >= MBD_STATIC_MAXIT) {
+			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: Newton did not "
+			    "converge in %d iterations (force residual %.3g of the "
+			    "weight, constraints %.3g m)", it, fmax / W, pmax);
+			goto out;
+		}
+		prev = worst;
+		if (mbd_dae_jac_dense(d, 0, 0, y, yp, J) != 0) {
+			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the Jacobian is "
+			    "not finite at Newton iteration %d", it);
+			goto out;
+		}
+		memset(A, 0, (size_t)nc * (size_t)nc * sizeof *A);
+		for (j = 0; j < nc; j++)
+			for (i = 0; i < m; i++)
+				A[(size_t)j * nc + i] = J[col[j] * n + row[i]];
+		for (i = 0; i < m; i++)
+			rhs[i] = -F[row[i]];
+		/* the held coordinates: dr_k = 0, or the turn about the body's
+		 * axis k, 2 G(p) dp (Haug eq. 6.3.18), = 0 */
+		for (k = 0; k < nfree; k++) {
+			int hb = freed[k][0], hc = freed[k][1];
+			const double *p = y + mbd_iq(hb) + 3;
+			double G[3][4] = { { -p[1], p[0], p[3], -p[2] },
+				{ -p[2], -p[3], p[0], p[1] },
+				{ -p[3], p[2], -p[1], p[0] } };
+			i = m + k;
+			rhs[i] = 0;
+			if (hc < 3)
+				A[(size_t)(mbd_iq(hb) + hc) * nc + i] = 1;
+			else
+				for (j = 0; j < 4; j++)
+					A[(size_t)(mbd_iq(hb) + 3 + j) * nc + i] =
+					    2 * G[hc - 3][j];
+		}
+		equilibrate(nc, nc, A, rhs, cs);
+		if (lu_solve(nc, A, rhs) != 0) {
+			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the equilibrium "
+			    "equations are singular at Newton iteration %d (a body "
+			    "free to move at rest?)", it);
+			goto out;
+		}
+		for (j = 0; j < nc; j++)
+			y[col[j]] += rhs[j] * cs[j];
+	}
+	*iters = it;
+	for (b = 0; b < nb; b++) {
+		const double *p = y + mbd_iq(b) + 3;
+		double pn = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] +
+		    p[3] * p[3]);
+		v3_copy(s->body[b].r0, y + mbd_iq(b));
+		for (k = 0; k < 4; k++)
+			s->body[b].p0[k] = p[k] / pn;
+	}
+out:
+	mbd_dae_free(d);
+	free(q);
+	free(y);
+	free(yp);
+	free(F);
+	free(J);
+	free(row);
+	free(col);
+	free(drop);
+	free(A);
+	free(rhs);
+	free(x);
+	free(cs);
+	return rc;
+}
