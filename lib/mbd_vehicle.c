@@ -819,9 +819,13 @@ spring_tension(const vh_axle *a, double x)
 	return f;
 }
 
-/* The spring's force-deflection curve (tension against l - l0) at the
- * table's points and the stops' corners: spring_tension exactly, as the
- * curve is linear between them. */
+/* The spring's force-deflection curve (tension against l - l0) through
+ * the table's points and the stops' corners (spring_tension there),
+ * interpolated by monotone cubics (pchip, C1): the table samples a smooth
+ * curve, and its linear interpolant put a kink in the spring force every
+ * 2 cm of travel and at each stop, which a rough road crosses all the
+ * time (each kink an error-test failure; BENCHMARKS.md).  The static-pose
+ * estimate uses the linear interpolant; the statics solve the curve. */
 static void
 w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 {
@@ -846,7 +850,7 @@ w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 		if (j == 0 || x[i] > x[j - 1])
 			x[j++] = x[i];
 	n = j;
-	fprintf(w->fp, "[curve %s]\nx =", name);
+	fprintf(w->fp, "[curve %s]\ninterp = pchip\nx =", name);
 	for (i = 0; i < n; i++)
 		fprintf(w->fp, " %.17g", x[i]);
 	fprintf(w->fp, "\ny =");

@@ -72,6 +72,7 @@ tire_params_default(tire_params *p)
 	p->width = 0.3175;
 	p->cz = 411121.0;
 	p->dz = 3900.0;
+	p->dz_defl = 0.002;
 	p->fz_nom = 8562.8266;
 	p->fz_max = 29969.893;
 	p->mu = 0.8;
@@ -129,6 +130,7 @@ struct pkey {
 static const struct pkey pkeys[] = {
 	{ "contact", P_CONTACT, offsetof(tire_params, contact) },
 	PD("r0", r0), PD("width", width), PD("cz", cz), PD("dz", dz),
+	PD("dz_defl", dz_defl),
 	PD("fz_nom", fz_nom), PD("fz_max", fz_max), PD("mu", mu),
 	PD("mu0", mu0),
 	PD("x.df0_1", x.df0[0]), PD("x.df0_2", x.df0[1]),
@@ -266,6 +268,7 @@ tire_params_check(tire_params *p, rq_err *e)
 	NEED(p->width > 0 && isfinite(p->width), "width", "must be > 0");
 	NEED(p->cz > 0 && isfinite(p->cz), "cz", "must be > 0");
 	NEED(p->dz >= 0 && isfinite(p->dz), "dz", "must be >= 0");
+	NEED(p->dz_defl >= 0 && isfinite(p->dz_defl), "dz_defl", "must be >= 0");
 	NEED(p->fz_nom > 0 && isfinite(p->fz_nom), "fz_nom", "must be > 0");
 	NEED(p->fz_max >= p->fz_nom && isfinite(p->fz_max), "fz_max",
 	    "must be >= fz_nom");
@@ -666,9 +669,12 @@ tire_eval(const tire_params *p, const road *rd, const tire_in *in,
 	out->defl = defl;
 	if (defl <= 0)
 		return 0;
-	/* vertical force: spring + damper on the deflection, no pull */
+	/* vertical force: spring + damper on the deflection, the damper's
+	 * share growing over the first dz_defl (continuous at touchdown),
+	 * no pull */
 	ddefl = -dot3(in->v, n);
-	fz = p->cz * defl + p->dz * ddefl;
+	fz = p->cz * defl + p->dz * ddefl *
+	    (defl < p->dz_defl ? defl / p->dz_defl : 1);
 	if (fz <= 0)
 		return 0;
 

@@ -15,7 +15,12 @@
  *    steep short features such as block edges it overestimates the
  *    deflection: the known weakness the enveloping contact removes.)
  *    Cost: 1 road evaluation (point), nrib * npt + 1 (enveloping).
- *  - Vertical force: fz = cz defl + dz d(defl)/dt, clipped at 0 (no pull).
+ *  - Vertical force: fz = cz defl + dz min(1, defl/dz_defl) d(defl)/dt,
+ *    clipped at 0 (no pull): the damping grows with the deflection over
+ *    its first dz_defl, so the force is continuous at touchdown (as Hunt &
+ *    Crossley's damping proportional to the penetration, J. Appl. Mech.
+ *    42, 1975); a jump there cost the integrator a step cut at every
+ *    landing on a rough road.
  *  - Slip forces: TMeasy (G. Rill, "Road Vehicle Dynamics", CRC 2011,
  *    ch. 3; Rill, "First order tire dynamics", ECCOMAS 2006): longitudinal
  *    and lateral characteristic curves through dF0, Fmax at s_max and
@@ -75,6 +80,7 @@ typedef struct tire_params {
 	double width;      /* tread width, m */
 	double cz;         /* vertical stiffness, N/m */
 	double dz;         /* vertical damping, N s/m */
+	double dz_defl;    /* deflection over which it grows to dz, m (0: at once) */
 	double fz_nom;     /* nominal load, N (the curves' 1x load) */
 	double fz_max;     /* load beyond which the curves are not extrapolated, N */
 	double mu;         /* tire-road friction coefficient (road mu factor 1) */

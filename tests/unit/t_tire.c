@@ -145,6 +145,24 @@ test_vertical(void)
 		}
 		NEAR(o.fz, p.cz * def1 + p.dz * (o2.defl - def1) / h, 1e-3,
 		    "%s: fz = cz defl + dz d(defl)/dt (rate by differences)", nm);
+		/* touchdown at 1 m/s: the damping grows over the first dz_defl,
+		 * so the force goes to 0 with the deflection (no jump) and is
+		 * the full cz defl + dz rate beyond it */
+		{
+			double dd[3] = { 1e-6, 0.5 * p.dz_defl, 2 * p.dz_defl }, r;
+			int k;
+
+			for (k = 0; k < 3; k++) {
+				wheel(&in, 1, 2, 0.2 + p.r0 - dd[k], 0, 0, 0, 0, -1.0, 0);
+				tire_eval(&p, flat, &in, s, &o, ds);
+				r = k < 2 ? dd[k] / p.dz_defl : 1;
+				NEAR(o.fz, p.cz * dd[k] + p.dz * 1.0 * r, 1e-6 * p.dz,
+				    "%s: touchdown, deflection %g m: fz = cz defl + dz "
+				    "min(1, defl/dz_defl) rate (%.2f N)", nm, dd[k], o.fz);
+			}
+			OK(o.fz > 2 * p.cz * p.dz_defl && p.dz_defl == 0.002,
+			    "%s: dz_defl 2 mm by default", nm);
+		}
 		/* rebound faster than the spring: no pull */
 		wheel(&in, 1, 2, 0.2 + p.r0 - 0.001, 0, 0, 0, 0, 2.0, 0);
 		tire_eval(&p, flat, &in, s, &o, ds);
