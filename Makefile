@@ -15,7 +15,8 @@ DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
             librandom123-dev
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
-            r-cran-randomfields groff-base clang time
+            r-cran-randomfields groff-base clang time gnuplot-nox parallel \
+            slurm-wlm munge
 
 ifeq ($(SAN),1)
 O       = build/san
@@ -61,7 +62,7 @@ MAN5    = $(wildcard man/man5/*.5)
 MANOUT  = $(patsubst man/%,$(O)/man/%,$(MAN1) $(MAN5))
 
 .PHONY: all check unit man demo bench fuzz install uninstall clean deps \
-        deps-peers depcheck
+        deps-peers depcheck study study-density
 .SUFFIXES:
 
 all: $(addprefix $(BIN)/,$(PROGS))
@@ -153,6 +154,18 @@ demo:
 	@$(MAKE) --no-print-directory depcheck
 	@$(MAKE) --no-print-directory all
 	@RQ_BIN=$(BIN) sh samples/demo.sh
+
+# The paper's study on the shipped Belgian block (samples/study/Makefile;
+# its variables, e.g. `make study RUNS=50 SCHEDULER=parallel`, pass through).
+study:
+	@$(MAKE) --no-print-directory depcheck
+	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -f samples/study/Makefile BIN=$(BIN)
+	@echo "study: $${OUT:-out/study}/report.html"
+
+study-density:
+	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -f samples/study/Makefile BIN=$(BIN) study-density
 
 bench:
 	@$(MAKE) --no-print-directory all $(addprefix $(O)/bench/,$(BENCHES))
