@@ -11,8 +11,8 @@ what = (ch eq accel ? 'CG vertical acceleration '.ch : 'LCA bushing vertical loa
 set title sprintf("%s, %s kernel: %d posterior roads%s", what, kname(k), nruns(k), zoom > 0 ? sprintf(", the last %g s", zoom) : '')
 set xlabel 'time after the settle t (s)'
 set ylabel sprintf('%s (%s)', ch, unit(ch))
-set key bottom left
+
 plot f using 1:(column(ch.'_pi_lo')):(column(ch.'_pi_hi')) with filledcurves fc rgb c_pi title '95% prediction interval for one more run (Student t)', \
-     '' using 1:(column(ch.'_p2_5')):(column(ch.'_p97_5')) with filledcurves fc rgb c_p title 'pointwise 2.5-97.5 percentile band', \
-     '' using 1:(column(ch.'_ci_mean_lo')):(column(ch.'_ci_mean_hi')) with filledcurves fc rgb c_ci title '95% CI of the mean (Student t)', \
+     '' using 1:(column(ch.'_p2_5')):(column(ch.'_p97_5')) with filledcurves fs transparent solid 0.75 fc rgb c_p title 'pointwise 2.5-97.5 percentile band', \
+     '' using 1:(column(ch.'_ci_mean_lo')):(column(ch.'_ci_mean_hi')) with filledcurves fs transparent solid 0.6 fc rgb c_ci title '95% CI of the mean (Student t)', \
      '' using 1:(column(ch.'_mean')) with lines lw 1.5 lc rgb c_mean title 'mean'

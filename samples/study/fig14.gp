@@ -12,8 +12,8 @@ set title sprintf("Fig. 14 - SE minus OU, run by run on the same road noise: %s\
     load, num('diff.del_mean'), num('diff.del_ci_lo'), num('diff.del_ci_hi'), num('diff.n'))
 set xlabel 'time after the settle t (s)'
 set ylabel sprintf('paired difference of %s, SE - OU (N)', load)
-set key bottom left
-plot f using 1:(column(load.'_p2_5')):(column(load.'_p97_5')) with filledcurves fc rgb c_p title 'pointwise 2.5-97.5 percentile band of the paired differences', \
-     '' using 1:(column(load.'_ci_mean_lo')):(column(load.'_ci_mean_hi')) with filledcurves fc rgb c_ci title '95% CI of the mean difference (Student t)', \
+
+plot f using 1:(column(load.'_p2_5')):(column(load.'_p97_5')) with filledcurves fs transparent solid 0.75 fc rgb c_p title 'pointwise 2.5-97.5 percentile band of the paired differences', \
+     '' using 1:(column(load.'_ci_mean_lo')):(column(load.'_ci_mean_hi')) with filledcurves fs transparent solid 0.6 fc rgb c_ci title '95% CI of the mean difference (Student t)', \
      '' using 1:(column(load.'_mean')) with lines lw 1.5 lc rgb c_mean title 'mean difference', \
      0 with lines lc rgb 'black' dt 2 notitle

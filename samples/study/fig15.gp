@@ -5,7 +5,7 @@ load study.'/style.gp'
 set title sprintf("Fig. 15 - rainflow damage-equivalent load range of %s across the runs", load)
 set xlabel sprintf('damage-equivalent load range %s_del (N)', load)
 set ylabel 'fraction of runs (empirical CDF)'
-set key bottom right
+
 nk = words(kernels)
 array n[nk]
 do for [i = 1:nk] { stats dir.'/damage-'.word(kernels, i).'.csv' using (column(load.'_del')) nooutput; n[i] = STATS_records }

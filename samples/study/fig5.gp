@@ -1,9 +1,8 @@
 # fig5.gp — two posterior road surfaces drawn from the same measurements
 # (realizations 0 and 1 of kernel k over the measured stretch), with the
 # measured points on them.  Given: k, meas (the measurement CSV).
+height = 720
 load study.'/style.gp'
-set terminal pngcairo size 1000,700
-set output out
 set multiplot layout 2,1 title sprintf("Fig. 5 - two posterior roads of the %s model given the same measurements", kname(k))
 set xlabel 'longitudinal position x (m)'
 set ylabel 'lateral y (m)'

@@ -1,11 +1,13 @@
 # style.gp — the study figures' common settings (loaded by each figure).
-# Variables given on the command line: dir (the study's OUT), out (the PNG).
-set terminal pngcairo size 1000,600 enhanced font "DejaVu Sans,11" linewidth 1.2
+# Variables given on the command line: dir (the study's OUT), out (the PNG);
+# set before loading it: height (pixels; default 600).
+if (!exists("height")) height = 600
+set terminal pngcairo size 1000,height noenhanced font "DejaVu Sans,11" linewidth 1.2
 set output out
 set datafile separator ','
 set datafile commentschars '#'
 set grid lc rgb '#dddddd'
-set key opaque box lc rgb '#bbbbbb'
+set key below box lc rgb "#bbbbbb" height 1.5
 set border lw 1
 # the band colours, from the widest band to the narrowest
 c_pi = '#d6e4f0'; c_p = '#8fb4d9'; c_ci = '#2f6ea8'; c_mean = '#0b2545'
