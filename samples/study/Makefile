@@ -67,6 +67,8 @@ DISTANCE ?= 10
 SPEED    ?= 10
 # the channels kept (only what the figures and tables use: disk)
 CHANNELS ?= fl_lca_front_fz,fl_lca_rear_fz,cg_az
+# extra mbd-run options (e.g. --set tire.contact=point --set run.settle=1)
+MBD_OPTS ?=
 # the LCA bushing vertical load of the figures (N)
 LOAD     ?= fl_lca_front_fz
 # the CG vertical acceleration of the figures (m/s^2; ISO 2631 Wk)
@@ -128,7 +130,7 @@ TRACK_R  ?= $(word 1,$(subst /, ,$(HOLD_R)))/$(word 2,$(subst /, ,$(HOLD_R)))/-0
 # The pipelines (also printed in the report as the commands that made it)
 FIT       = grf-fit -k $1 --mean $(MEAN) -s $(SEED) $(if $(filter all,$1),$(FIT_ALL))
 SAMPLE    = grf-sample -m $(OUT)/model-$1.grf -R $(GRID_R) -I $(GRID_I) -s $(SEED) --index $2
-DRIVE     = mbd-run -V $(VEHICLE) --start $(START) --distance $(DISTANCE) --speed $(SPEED) -c '$(CHANNELS)'
+DRIVE     = mbd-run -V $(VEHICLE) --start $(START) --distance $(DISTANCE) --speed $(SPEED) -c '$(CHANNELS)' $(MBD_OPTS)
 REDUCE    = ens-stats --merge --rainflow $(RAINFLOW) --iso2631 '$(ACCEL)=wk'
 
 .PHONY: all report figures stats runs models shard-task progress study-density clean
