@@ -78,6 +78,23 @@ RAINFLOW ?= m=5,neq=1e6
 # the last part of the run the zoomed figures show (s)
 ZOOM     ?= 0.3
 
+## ---- study-density: is the measured grid fine enough? (the paper's 3.5) ----
+# the variants: ROAD re-measured along x every 1, 2, 4 times the spacing, and 2 slices
+DENSITY   ?= x1 x2 x4 s2
+DENSITY_I_x1 ?= 0.0762/1.2192
+DENSITY_I_x2 ?= 0.1524/1.2192
+DENSITY_I_x4 ?= 0.3048/1.2192
+DENSITY_I_s2 ?= 0.0762/2.4384
+# the kernel and the runs of each variant
+DENSITY_K ?= se
+DENSITY_RUNS ?= $(RUNS)
+
+## ---- study-mile: the paper's "up to one mile" (a few roads, bands and damage only) ----
+MILE_RUNS ?= 3
+MILE_DISTANCE ?= 1609.344
+# the grid to 1 m past the mile on the same lattice
+MILE_GRID_R ?= 710.5944/2340.3600/-1.2192/1.2192
+
 ## ---- Execution --------------------------------------------------------------
 # concurrent runs (local, parallel)
 JOBS      ?= $(shell nproc)
@@ -117,7 +134,7 @@ PAIRED   = $(if $(and $(filter se,$(KERNELS)),$(filter ou,$(KERNELS))),yes)
 FIGS     = fig5 fig6 $(if $(filter se,$(KERNELS)),fig7 fig8 fig9) \
            $(if $(filter ou,$(KERNELS)),fig10 fig11 fig12) \
            $(if $(filter best,$(KERNELS)),fig13) $(if $(PAIRED),fig14) fig15 \
-           $(if $(SCAN),fig16 fig17)
+           $(if $(SCAN),fig16 fig17) $(if $(WITH_DENSITY),fig18)
 FIG5K    = $(firstword $(KERNELS))
 # tracks K: the first 10 roads of kernel K along the wheel tracks
 tracks   = $(addprefix $(OUT)/tracks/$1/,$(addsuffix .csv,$(wordlist 1,10,$(IDX))))
@@ -133,7 +150,7 @@ SAMPLE    = grf-sample -m $(OUT)/model-$1.grf -R $(GRID_R) -I $(GRID_I) -s $(SEE
 DRIVE     = mbd-run -V $(VEHICLE) --start $(START) --distance $(DISTANCE) --speed $(SPEED) -c '$(CHANNELS)' $(MBD_OPTS)
 REDUCE    = ens-stats --merge --rainflow $(RAINFLOW) --iso2631 '$(ACCEL)=wk'
 
-.PHONY: all report figures stats runs models shard-task progress study-density clean
+.PHONY: all report figures stats runs models shard-task study-density study-mile clean
 .SECONDEXPANSION:
 .DELETE_ON_ERROR:
 # every file is kept: a rerun redoes only what is missing
@@ -276,13 +293,13 @@ $(OUT)/fig5.png: $(STUDY)/fig5.gp $(OUT)/surface-0.csv $(OUT)/surface-1.csv $(ME
 $(OUT)/fig6.png: GPVARS = k='$(FIG5K)'; nshow=$(words $(wordlist 1,10,$(IDX)))
 $(OUT)/fig6.png: $(STUDY)/fig6.gp $(addprefix $(OUT)/runs/$(FIG5K)/,$(addsuffix .csv,$(wordlist 1,10,$(IDX))))
 # figs 7-13: mean and bands of a channel (band.gp) for a kernel, whole or zoomed
-$(OUT)/fig7.png:  GPVARS = ch='$(LOAD)'; k='se'; zoom=0
-$(OUT)/fig8.png:  GPVARS = ch='$(LOAD)'; k='se'; zoom=$(ZOOM)
-$(OUT)/fig9.png:  GPVARS = ch='$(ACCEL)'; k='se'; zoom=0
-$(OUT)/fig10.png: GPVARS = ch='$(LOAD)'; k='ou'; zoom=0
-$(OUT)/fig11.png: GPVARS = ch='$(LOAD)'; k='ou'; zoom=$(ZOOM)
-$(OUT)/fig12.png: GPVARS = ch='$(ACCEL)'; k='ou'; zoom=0
-$(OUT)/fig13.png: GPVARS = ch='$(LOAD)'; k='best'; zoom=0
+$(OUT)/fig7.png:  GPVARS = fig='7'; ch='$(LOAD)'; k='se'; zoom=0
+$(OUT)/fig8.png:  GPVARS = fig='8'; ch='$(LOAD)'; k='se'; zoom=$(ZOOM)
+$(OUT)/fig9.png:  GPVARS = fig='9'; ch='$(ACCEL)'; k='se'; zoom=0
+$(OUT)/fig10.png: GPVARS = fig='10'; ch='$(LOAD)'; k='ou'; zoom=0
+$(OUT)/fig11.png: GPVARS = fig='11'; ch='$(LOAD)'; k='ou'; zoom=$(ZOOM)
+$(OUT)/fig12.png: GPVARS = fig='12'; ch='$(ACCEL)'; k='ou'; zoom=0
+$(OUT)/fig13.png: GPVARS = fig='13'; ch='$(LOAD)'; k='best'; zoom=0
 $(OUT)/fig7.png $(OUT)/fig8.png $(OUT)/fig9.png $(OUT)/fig10.png $(OUT)/fig11.png \
     $(OUT)/fig12.png $(OUT)/fig13.png: GP = band
 $(OUT)/fig7.png $(OUT)/fig8.png $(OUT)/fig9.png: $(STUDY)/band.gp $(OUT)/stats-se.csv $(OUT)/model-se.grf
@@ -296,8 +313,37 @@ $(OUT)/fig%.png: | $(TMP)
 	$(GNUPLOT)
 	mv $(TMP)/$(@F) $@
 
+## ---- study-density -----------------------------------------------------------------
+# Each variant is this study again in OUT/density/V (kernel DENSITY_K, its
+# bands only), from ROAD measured at DENSITY_I_V; density.csv and fig18
+# compare the mean width of LOAD's band, and the report shows them.
+study-density:
+	+$(MAKE) --no-print-directory -f $(SELF) WITH_DENSITY=yes all
+
+$(OUT)/density/%/stats-$(DENSITY_K).csv: $(ROAD) $(VEHICLE)
+	+$(MAKE) --no-print-directory -f $(SELF) OUT=$(OUT)/density/$* LOG=$(LOG)/density-$* \
+	    MEAS=$(OUT)/density/$*/meas.csv MEAS_I=$(DENSITY_I_$*) KERNELS=$(DENSITY_K) \
+	    RUNS=$(DENSITY_RUNS) $(OUT)/density/$*/stats-$(DENSITY_K).csv
+
+$(OUT)/density.csv: $(STUDY)/width.awk $(foreach v,$(DENSITY),$(OUT)/density/$v/stats-$(DENSITY_K).csv) | $(TMP)
+	echo 'variant,dx_m,slices,width_p,width_ci,unit' > $(TMP)/$(@F)
+	$(foreach v,$(DENSITY),awk -F, -v v=$v -v ch='$(LOAD)' -f $(STUDY)/width.awk \
+	    $(OUT)/density/$v/stats-$(DENSITY_K).csv $(OUT)/density/$v/meas.csv >> $(TMP)/$(@F);)
+	mv $(TMP)/$(@F) $@
+
+$(OUT)/fig18.png: $(STUDY)/fig18.gp $(OUT)/density.csv
+
+## ---- study-mile --------------------------------------------------------------------
+# The study's pipeline over a mile (OUT/mile): MILE_RUNS roads of se, the
+# LOAD and ACCEL channels only, reduced to bands and damage.
+study-mile:
+	+$(MAKE) --no-print-directory -f $(SELF) OUT=$(OUT)/mile LOG=$(LOG)/mile KERNELS=se \
+	    RUNS=$(MILE_RUNS) DISTANCE=$(MILE_DISTANCE) GRID_R=$(MILE_GRID_R) \
+	    CHANNELS='$(LOAD),$(ACCEL)' stats
+
 ## ---- The report ---------------------------------------------------------------------
-$(OUT)/report.html: $(STUDY)/report.sh $(OUT)/numbers.csv $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS)))
+$(OUT)/report.html: $(STUDY)/report.sh $(OUT)/numbers.csv $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS))) \
+    $(if $(WITH_DENSITY),$(OUT)/density.csv)
 	env RUNS='$(RUNS)' SEED='$(SEED)' KERNELS='$(KERNELS)' FIGS='$(FIGS)' LOAD='$(LOAD)' ACCEL='$(ACCEL)' \
 	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K)' \
 	    CMD_RUN='$(call SAMPLE,K,I) | $(DRIVE) -o runs/K/I.csv' \

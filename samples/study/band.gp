@@ -2,13 +2,14 @@
 # and its three bands, each named for what it is (ens-stats(1)): the
 # prediction interval for one more run, the pointwise 2.5-97.5 percentile
 # band and the confidence interval of the mean.  Given: ch (channel),
-# k (kernel), zoom (s; > 0: only the last zoom seconds of the run).
+# k (kernel), zoom (s; > 0: only the last zoom seconds of the run), fig
+# (its number).
 load study.'/style.gp'
 f = dir.'/stats-'.k.'.csv'
 stats f using 1 nooutput
-if (zoom > 0) { set xrange [STATS_max - zoom:STATS_max] } else { set xrange [STATS_min:STATS_max] }
+if (zoom > 0 && zoom < STATS_max - STATS_min) { set xrange [STATS_max - zoom:STATS_max] } else { set xrange [STATS_min:STATS_max] }
 what = (ch eq accel ? 'CG vertical acceleration '.ch : 'LCA bushing vertical load '.ch)
-set title sprintf("%s, %s kernel: %d posterior roads%s", what, kname(k), nruns(k), zoom > 0 ? sprintf(", the last %g s", zoom) : '')
+set title sprintf("Fig. %s - %s, %s kernel: %d posterior roads%s", fig, what, kname(k), nruns(k), zoom > 0 ? sprintf(", the last %g s", zoom) : '')
 set xlabel 'time after the settle t (s)'
 set ylabel sprintf('%s (%s)', ch, unit(ch))
 

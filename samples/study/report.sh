@@ -10,6 +10,8 @@
 set -eu
 out=$1
 num() { awk -F, -v n="$1" '$1 == n { print $2; f = 1 } END { if (!f) print "n/a" }' "$out/numbers.csv"; }
+# g4 NAME: the number to 4 significant digits, for the tables
+g4() { num "$1" | awk '/^[-+0-9.eE]+$/ { printf "%.4g\n", $1; next } { print }'; }
 esc() { sed 's/&/\&amp;/g; s/</\&lt;/g; s/>/\&gt;/g'; }
 has() { case " $FIGS " in *" $1 "*) return 0 ;; esac; return 1; }
 fig() { # NAME CAPTION
@@ -48,10 +50,10 @@ mean</i> (where the ensemble mean is) and the <i>95% prediction interval</i> (wh
 EOT
 for k in $KERNELS; do
 	u=$(awk -F, -v n="$k.theta_x" '$1 == n { print $3 }' "$out/numbers.csv" | sed 's/\^2/<sup>2<\/sup>/')
-	th="$(num "$k.theta_x"), $(num "$k.theta_y") $u"
+	th="$(g4 "$k.theta_x"), $(g4 "$k.theta_y") $u"
 	[ "$(num "$k.theta_x")" = n/a ] && th='(no &theta; for this kernel)'
 	printf '<tr><td><a href="model-%s.grf">%s</a></td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>\n' \
-	    "$k" "$(kn "$k")" "$(num "$k.sigma2")" "$(num "$k.ell_x")" "$(num "$k.ell_y")" "$(num "$k.nugget")" "$th" "$(num "$k.loglik")" "$(num "$k.bic")"
+	    "$k" "$(kn "$k")" "$(g4 "$k.sigma2")" "$(g4 "$k.ell_x")" "$(g4 "$k.ell_y")" "$(g4 "$k.nugget")" "$th" "$(g4 "$k.loglik")" "$(g4 "$k.bic")"
 done
 echo '</table>'
 echo '<p>The paper writes the SE kernel exp(-&Delta;x<sup>2</sup>/&theta;), so &theta; = 2&ell;<sup>2</sup> (m<sup>2</sup>); its OU kernel exp(-|&Delta;x|/&theta;), &theta; = &ell; (m).</p>'
@@ -64,7 +66,7 @@ fi
 
 echo '<h2>The figures</h2>'
 fig fig5 "Two posterior roads of the $(kn "$(echo "$KERNELS" | cut -d' ' -f1)") model given the same measurements (black points), realizations 0 and 1 over the measured stretch; elevation in m."
-fig fig6 "Ten individual histories of the LCA bushing vertical load $LOAD, one per posterior road of the $(kn "$(echo "$KERNELS" | cut -d' ' -f1)") model (N)."
+fig fig6 "Individual histories (the first ten runs) of the LCA bushing vertical load $LOAD, one per posterior road of the $(kn "$(echo "$KERNELS" | cut -d' ' -f1)") model (N)."
 for k in se ou best; do
 	case $k in se) a=fig7 b=fig8 c=fig9 ;; ou) a=fig10 b=fig11 c=fig12 ;; best) a=fig13 b= c= ;; esac
 	fig "$a" "$LOAD, $(kn $k) kernel: mean and bands over <a href=\"stats-$k.csv\">stats-$k.csv</a>. $(bands $k "$LOAD") Rainflow damage-equivalent load range (<a href=\"damage-$k.csv\">damage-$k.csv</a>): mean $(num "$k.del_mean") N, 2.5-97.5 percentiles across the runs $(num "$k.del_p2_5") .. $(num "$k.del_p97_5") N."
