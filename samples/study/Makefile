@@ -96,7 +96,7 @@ MILE_DISTANCE ?= 1609.344
 MILE_GRID_R ?= 710.5944/2340.3600/-1.2192/1.2192
 
 ## ---- Execution --------------------------------------------------------------
-# concurrent runs (local, parallel)
+# concurrent units of work (make -j JOBS; parallel -j JOBS)
 JOBS      ?= $(shell nproc)
 # local (make -j), parallel (GNU parallel --joblog --resume) or slurm (sbatch array)
 SCHEDULER ?= local
@@ -156,11 +156,12 @@ REDUCE    = ens-stats --merge --rainflow $(RAINFLOW) --iso2631 '$(ACCEL)=wk'
 # every file is kept: a rerun redoes only what is missing
 .SECONDARY:
 
-# The whole study with its progress line (runs done of total, elapsed, ETA).
+# The whole study (make -j JOBS) with its progress line on stderr (runs
+# done of total, elapsed, ETA).
 all:
 	@mkdir -p $(OUT)/runs $(TMP)
 	+@sh $(STUDY)/progress.sh $(words $(RUNFILES)) $(addprefix $(OUT)/runs/,$(KERNELS)) & p=$$!; \
-	  $(MAKE) -s --no-print-directory -f $(SELF) report; s=$$?; kill $$p; wait $$p; exit $$s
+	  $(MAKE) -s --no-print-directory -j$(JOBS) -f $(SELF) report; s=$$?; kill $$p; wait $$p; exit $$s
 
 report: $(OUT)/report.html
 figures: $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS)))

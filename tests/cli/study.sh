@@ -21,7 +21,7 @@ if ! command -v gnuplot > /dev/null; then
 fi
 
 # 1. JOBS=1, the reference
-if mk JOBS=1 -j1 > mk1.out 2> mk1.err; then ok "study JOBS=1 runs"
+if mk JOBS=1 > mk1.out 2> mk1.err; then ok "study JOBS=1 runs"
 else notok "study JOBS=1 runs: $(tail -n 5 mk1.err)"; finish; fi
 o=out/study
 n=$(ls $o/runs/se/*.csv $o/runs/ou/*.csv | wc -l)
@@ -55,7 +55,7 @@ awk -F, '$1 == "se.ell_x" { e = $2 } $1 == "se.del_mean" { d = $2 } $1 == "ou.he
 mv out ref
 
 # 2. JOBS=2: the same bytes
-if mk JOBS=2 -j2 > /dev/null 2> mk2.err && diff -r ref/study out/study > diff2.txt; then
+if mk JOBS=2 > /dev/null 2> mk2.err && diff -r ref/study out/study > diff2.txt; then
 	ok "study JOBS=2 (make -j2): the same bytes as JOBS=1"
 else notok "study JOBS=2: $(tail -n 3 mk2.err; head -n 5 diff2.txt)"; fi
 
@@ -63,7 +63,7 @@ else notok "study JOBS=2: $(tail -n 3 mk2.err; head -n 5 diff2.txt)"; fi
 rm -rf out out-log
 setsid make -s -f "$TOP/samples/study/Makefile" BIN="$RQ_BIN" OUT=out/study \
     KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist MBD_OPTS='--set run.settle=0.5' \
-    JOBS=2 -j2 > /dev/null 2>&1 &
+    JOBS=2 > /dev/null 2>&1 &
 pg=$!
 i=0
 while [ $i -lt 600 ] && [ -z "$(ls out/study/runs/se 2>/dev/null)" ]; do sleep 0.1; i=$((i + 1)); done
@@ -78,7 +78,7 @@ else
 	partial=
 	for f in $before; do cmp -s "out/study/$f" "ref/study/$f" || partial="$partial $f"; done
 	check "study: after kill -9, OUT holds only finished files ($(echo "$before" | wc -l) of them)${partial:+ (partial:$partial)}" [ -z "$partial" ]
-	if mk JOBS=2 -j2 > /dev/null 2> mk3.err && diff -r ref/study out/study > diff3.txt; then
+	if mk JOBS=2 > /dev/null 2> mk3.err && diff -r ref/study out/study > diff3.txt; then
 		ok "study: rerun after kill -9 gives the same bytes"
 	else notok "study: rerun after kill -9: $(tail -n 3 mk3.err; head -n 5 diff3.txt)"; fi
 	kept=$(cd out/study && for f in $before; do stat -c '%n %i %Y' "$f"; done | sort)
