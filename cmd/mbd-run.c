@@ -330,9 +330,8 @@ main(int argc, char **argv)
 		vr.start = vstart = isfinite(start) ? start :
 		    mbd_vehicle_start_default(veh, rd);
 		vr.lateral = flat ? 0 : 0.5 * (ymin + ymax);
-		if (mbd_vehicle_build(veh, rd, &vr, &s, &e) != RQ_OK)
-			die("%s: %s", vpath, e.msg);
-		/* the nominal path on the grid, before anything is written */
+		/* the nominal path on the grid, before the build (its statics)
+		 * and anything written */
 		if (!flat && mbd_vehicle_path_check(veh, rd, &vr, dist > 0 ?
 		    dist / speed : tend > 0 ? tend : 1, &e) != 0) {
 			if (off_road == OFF_ROAD_ERROR)
@@ -342,6 +341,8 @@ main(int argc, char **argv)
 			    "extension (--off-road flat)", rn, e.msg);
 			off_warned = 1;
 		}
+		if (mbd_vehicle_build(veh, rd, &vr, &s, &e) != RQ_OK)
+			die("%s: %s", vpath, e.msg);
 		o = mbd_system_opts(s);
 		mbd_vehicle_solver(veh, &o);
 		if (dt > 0)
@@ -416,6 +417,16 @@ main(int argc, char **argv)
 		setd(&meta, "settle", settle);
 		setd(&meta, "settle_rtol", srtol);
 		setd(&meta, "settle_atol", satol);
+		{
+			int si;
+			double sr;
+			kv_set(&meta, "equilibrium", mbd_vehicle_equilibrium(veh, &si,
+			    &sr), NULL);
+			if (settle == 0) {
+				kv_setf(&meta, NULL, "statics_iterations", "%d", si);
+				setd(&meta, "statics_residual", sr);
+			}
+		}
 		if (have_rinfo) {
 			kv_set(&meta, "road", rpath ? rpath : "<stdin>", NULL);
 			kv_setf(&meta, NULL, "road_index", "%llu",

@@ -28,8 +28,8 @@ grid 30 301 -1.2 25 0.1 > r30.csv && road-to-rgr -o r30.rgrd r30.csv
 grid 30 301 -0.9 19 0.1 > narrow.csv && road-to-rgr -o narrow.rgrd narrow.csv
 # ends 2.4 mm past the front tire's contact at the end of the nominal path
 # of --start 5 --distance 2 (5 - 0.040386 + 0.25 + 2 = 7.209614): the
-# simulated wheel runs 0.8 cm ahead of the design pose, so only the check
-# of the rows finds it leave
+# simulated contact runs 0.7 cm ahead of the design wheel centre, so only
+# the check of the rows finds it leave
 grid 7.212 602 -1.2 25 0.1 > r7.csv && road-to-rgr -o r7.rgrd r7.csv
 
 # --- the case: a road ending at x = 30, --start 25 --distance 20 ---
