@@ -3,10 +3,11 @@
 # programs on PATH, so the front page cannot rot (the man pages' EXAMPLES
 # are run by man.sh).  Each block runs under `set -e` (any failing command
 # fails it) and every file it names after `-o` or `>` must exist and be
-# non-empty afterwards.  Scaled for time, otherwise as written: the study
-# drives 3 roads instead of 200 (`seq 0 199` -> `seq 0 2`).  A block of
-# `make` lines (the build and `make check`, which runs this test) is
-# checked with `make -n`: its targets exist.
+# non-empty afterwards.  Scaled for time, otherwise as written: a study
+# of 200 roads drives 3 (`seq 0 199` -> `seq 0 2`).  A block of
+# `make` lines (the build, `make check`, which runs this test, the study
+# of hours) is checked statically: every target and VAR= it names is in
+# its Makefile.
 . "$RQ_TOP/tests/cli/lib.sh"
 
 # the copy: tracked files where git is there, else the tree without its
@@ -33,14 +34,28 @@ k=1
 while [ -f block-$k.sh ]; do
 	b=block-$k.sh
 	first=$(grep -v '^[[:space:]]*\(#\|$\)' $b | head -n 1 | cut -c1-60)
-	if ! grep -v '^[[:space:]]*\(#\|$\)' $b | grep -qv '^make '; then
-		# make lines: the targets exist (make -n runs nothing)
-		targets=$(sed -n 's/^make \([^#]*\).*/\1/p' $b | tr '\n' ' ')
-		if (cd copy && make -n $targets > ../make-n.out 2>&1); then
-			ok "README block $k (make $targets): the targets exist (make -n)"
-		else
-			notok "README block $k: make -n $targets: $(tail -n 3 make-n.out)"
-		fi
+	if ! grep -v '^[[:space:]]*\(#\|$\)' $b | grep -qv '^\(make \|    \)'; then
+		# make lines (the build, make check, the study): every target
+		# and VAR= they name is the Makefile's (make -n would run the
+		# recipes that call $(MAKE), the study itself)
+		bad=$(sed -e :a -e '/\\$/N; s/\\\n//; ta' $b | sed 's/[[:space:]]#.*//' |
+		    while read -r cmd args; do
+			eval "set -- $args"
+			mf=Makefile
+			[ "${1:-}" = -f ] && { mf=$2; shift 2; }
+			db=$( (cd copy && make -pRrq -f "$mf" : 2> /dev/null) |
+			    sed -n 's/^\([A-Za-z0-9_.%/-]*\):.*/\1/p')
+			for w in "$@"; do
+				case $w in
+				*=*) grep -Eq "^${w%%=*}[[:space:]]*[?:+]?=" "copy/$mf" ||
+				    echo "$mf: no variable ${w%%=*}" ;;
+				-*) ;;
+				*) echo "$db" | grep -qx "$w" || echo "$mf: no target $w" ;;
+				esac
+			done
+		done)
+		check "README block $k ($first ...): its make targets and variables exist${bad:+: $bad}" \
+		    test -z "$bad"
 		k=$((k + 1))
 		continue
 	fi
@@ -65,6 +80,6 @@ if [ -s copy/bands.csv ]; then
 	check "the pipeline's bands.csv summarises the runs in runs/ (runs = ${n:-?})" \
 	    test "${n:-0}" -ge 4
 fi
-check "the study wrote a run per road (runs/0..2.csv, 13.7 m at 1 kHz)" sh -c \
-    'for i in 0 1 2; do test $(grep -vc "^#" copy/runs/$i.csv) -ge 1370 || exit 1; done'
+check "the pipeline wrote a run per road (runs/0..3.csv, 13.7 m at 1 kHz)" sh -c \
+    'for i in 0 1 2 3; do test $(grep -vc "^#" copy/runs/$i.csv) -ge 1370 || exit 1; done'
 finish
