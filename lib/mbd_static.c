@@ -31,9 +31,6 @@
 #define MBD_STATIC_FTOL 1e-12
 #define MBD_STATIC_PHI 1e-13
 #define MBD_STATIC_MAXIT 40
-/* Halvings of a Newton step that does not lower the residual measure
- * (backtracking; 2^-30 of a step is below any tolerance here). */
-#define MBD_STATIC_HALVINGS 30
 
 /* Scales the rows of the m x n column-major A (and b) to a largest entry
  * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
@@ -62,30 +59,6 @@ equilibrate(int m, int n, double *A, double *b, double *cs)
 		for (i = 0; i < m; i++)
 			A[(size_t)j * m + i] *= cs[j];
 	}
-}
-
-/* The convergence measure of the residual F at the equations row[0..m):
- * the largest force row over W MBD_STATIC_FTOL or the largest constraint
- * row over MBD_STATIC_PHI, whichever is larger (<= 1: converged); *fmax
- * and *pmax receive the two maxima. */
-static double
-static_worst(const double *F, const long *row, int m, int nb, double W,
-    double *fmax, double *pmax)
-{
-	int i;
-
-	*fmax = *pmax = 0;
-	for (i = 0; i < m; i++) {
-		double a = fabs(F[row[i]]);
-		if (row[i] < 13L * nb) {
-			if (a > *fmax)
-				*fmax = a;
-		} else if (a > *pmax) {
-			*pmax = a;
-		}
-	}
-	return fmax[0] / (W * MBD_STATIC_FTOL) > pmax[0] / MBD_STATIC_PHI ?
-	    fmax[0] / (W * MBD_STATIC_FTOL) : pmax[0] / MBD_STATIC_PHI;
 }
 
 /* Solves A x = b in place (x into b) by Gaussian elimination with
@@ -216,13 +189,23 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	if (!(W > 0))
 		W = 1;
 	for (it = 0;; it++) {
-		double fmax, pmax, worst, lam, f2, p2;
+		double fmax = 0, pmax = 0, worst;
 		if (mbd_dae_residual(d, 0, y, yp, F) != 0) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
 			    "singular or not finite at Newton iteration %d", it);
 			goto out;
 		}
-		worst = static_worst(F, row, m, nb, W, &fmax, &pmax);
+		for (i = 0; i < m; i++) {
+			double a = fabs(F[row[i]]);
+			if (row[i] < 13L * nb) {
+				if (a > fmax)
+					fmax = a;
+			} else if (a > pmax) {
+				pmax = a;
+			}
+		}
+		worst = fmax / (W * MBD_STATIC_FTOL) > pmax / MBD_STATIC_PHI ?
+		    fmax / (W * MBD_STATIC_FTOL) : pmax / MBD_STATIC_PHI;
 		*resid = fmax / W;
 		if (worst <= 1)
 			break;
@@ -272,22 +255,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			    "free to move at rest?)", it);
 			goto out;
 		}
-		/* the Newton step, halved until the measure falls
-		 * (backtracking: Dennis & Schnabel, Numerical Methods for
-		 * Unconstrained Optimization and Nonlinear Equations, 1983,
-		 * sec. 6.3): from the estimated pose on a rough road the full
-		 * step can put tires deep into the road or off it, where the
-		 * forces are far from their linearisation, and undamped Newton
-		 * diverged (three of four posterior Belgian-block roads) */
 		for (j = 0; j < nc; j++)
-			x[j] = y[col[j]];
-		for (k = 0, lam = 1; k < MBD_STATIC_HALVINGS; k++, lam *= 0.5) {
-			for (j = 0; j < nc; j++)
-				y[col[j]] = x[j] + lam * rhs[j] * cs[j];
-			if (mbd_dae_residual(d, 0, y, yp, F) == 0 &&
-			    static_worst(F, row, m, nb, W, &f2, &p2) < worst)
-				break;
-		}
+			y[col[j]] += rhs[j] * cs[j];
 	}
 	*iters = it;
 	for (b = 0; b < nb; b++) {
