@@ -83,6 +83,7 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	long cx, cy, cz;
 	size_t cap = 0;
 	const char *u;
+	int rc;
 
 	if (csvio_reader_open(&r, fp, name, e) != RQ_OK)
 		die_err(e);
@@ -96,7 +97,7 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	d->x = NULL;
 	d->y = NULL;
 	*lines = NULL;
-	while (csvio_next(r, e) == 1) {
+	while ((rc = csvio_next(r, e)) == 1) {
 		size_t n = d->n;
 		if (n == cap) {
 			cap = cap ? 2 * cap : 1024;
@@ -112,7 +113,7 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 		(*lines)[n] = csvio_line(r);
 		d->n++;
 	}
-	if (e->code < 0)
+	if (rc < 0) /* e is set only on an error */
 		die_err(e);
 	if (d->n == 0)
 		die("%s: no data rows", name);
