@@ -10,12 +10,13 @@ SAN     ?= 0
 WERROR  ?= 1
 
 # Debian packages the build needs; the peers the tests compare with and
-# the tools some tests use (groff: man pages, clang: fuzzing, time: bench).
+# the tools some tests use (groff: man pages, clang: fuzzing, time: bench,
+# valgrind: make memcheck).
 DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
             librandom123-dev
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
-            r-cran-randomfields groff-base clang time
+            r-cran-randomfields groff-base clang time valgrind
 
 ifeq ($(SAN),1)
 O       = build/san
@@ -60,8 +61,8 @@ MAN5    = $(wildcard man/man5/*.5)
 # man pages with the common options spliced in
 MANOUT  = $(patsubst man/%,$(O)/man/%,$(MAN1) $(MAN5))
 
-.PHONY: all check unit man demo bench fuzz install uninstall clean deps \
-        deps-peers depcheck
+.PHONY: all check unit man demo bench fuzz memcheck install uninstall clean \
+        deps deps-peers depcheck
 .SUFFIXES:
 
 all: $(addprefix $(BIN)/,$(PROGS))
@@ -128,6 +129,37 @@ fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
 	    $(O)/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) \
 	        -artifact_prefix=$(O)/fuzz/$$f- $$c; \
 	done
+
+# valgrind memcheck over the CLI tests: every program is run through a
+# wrapper (in $(O)/memcheck/bin, first on PATH) that logs valgrind's
+# reports to $(O)/memcheck/log; the unit tests and the fuzz run are left
+# out (RQ_UNIT, RQ_FUZZ point nowhere).  Any report fails the target.
+# MEMCHECK_LIGHT=1 (the default, and CI's) runs the scripts of
+# MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their
+# hundreds of fits and vehicle runs would take hours of CPU; every
+# program still runs under valgrind in the other scripts.
+# MEMCHECK_LIGHT=0 runs everything under valgrind.
+MEMCHECK_LIGHT ?= 1
+MEMCHECK_HEAVY = grf-fit mbd-vehicle
+VALGRIND = valgrind -q --error-exitcode=99 --leak-check=full \
+           --errors-for-leak-kinds=definite --show-leak-kinds=definite
+memcheck: all unit man $(addprefix $(O)/bench/,$(BENCHES))
+	@rm -rf $(O)/memcheck && mkdir -p $(O)/memcheck/bin $(O)/memcheck/log
+	@for p in $(PROGS); do \
+	    { echo '#!/bin/sh'; \
+	      echo ': "$${OPENBLAS_NUM_THREADS:=1}"; export OPENBLAS_NUM_THREADS'; \
+	      echo 'exec $(VALGRIND) --log-file=$(CURDIR)/$(O)/memcheck/log/'"$$p"'.%p \'; \
+	      echo '    $(CURDIR)/$(BIN)/'"$$p"' "$$@"'; } > $(O)/memcheck/bin/$$p; \
+	    chmod +x $(O)/memcheck/bin/$$p; done
+	@RQ_BIN=$(O)/memcheck/bin RQ_UNIT=$(O)/memcheck/log RQ_BENCH=$(O)/bench \
+	    RQ_SAN=0 RQ_MAN=$(O)/man RQ_FUZZ=$(O)/memcheck/log \
+	    RQ_LIGHT=$(MEMCHECK_LIGHT) RQ_HEAVY="$(MEMCHECK_HEAVY)" \
+	    RQ_NATIVE=$(CURDIR)/$(BIN) sh tests/run.sh
+	@n=$$(find $(O)/memcheck/log -type f -size +0 | wc -l); \
+	echo "memcheck: $$(ls $(O)/memcheck/log | wc -l) runs under valgrind, $$n with a report"; \
+	if [ "$$n" -gt 0 ]; then \
+	    find $(O)/memcheck/log -type f -size +0 -exec sh -c \
+	        'echo "== $$1"; head -n 40 "$$1"' sh {} \; ; exit 1; fi
 
 man: $(MANOUT)
 

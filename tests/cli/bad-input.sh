@@ -18,6 +18,9 @@ road-to-rgr -R 730/731/-1.2/1.2 -I 0.1/1.2 -f xyz -o m.csv "$BB" &&
 grf-fit --mean const --restarts 0 --profile no -o se.grf m.csv 2> /dev/null &&
 road-to-rgr -R 730/731/-1/1 -o small.rgrd "$BB" &&
 mbd-run -m "$P" -t 0.1 -c angle,energy -o r1.csv || notok "setup"
+# the vehicle the -V cases break, run as given (the control)
+check "the good vehicle runs" mbd-run -V "$V" --flat --set run.settle=0 \
+    -t 0.01 -c fl_tire_fz -o v.csv
 printf 'x,z\n0,1\n1,2\n2,3\n3,1\n' > ok.csv
 printf 'x,y,z\n' > hdr.csv
 printf 'x,x,z\n1,2,3\n' > dupcol.csv

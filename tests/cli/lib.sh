@@ -5,6 +5,15 @@ set -u
 TOP=${RQ_TOP:?run through tests/run.sh}
 BB=$TOP/samples/roads/belgian_block.crg
 failed=0
+# make memcheck runs every program through valgrind (wrappers first on
+# PATH); with RQ_LIGHT=1 the scripts named in RQ_HEAVY run theirs natively
+# (RQ_NATIVE) to keep CI within its budget; the other scripts still run
+# every program under valgrind (bad-input.sh all five).
+if [ "${RQ_LIGHT:-0}" = 1 ] && [ -n "${RQ_NATIVE:-}" ]; then
+	case " ${RQ_HEAVY:-} " in
+	*" $(basename "$0" .sh) "*) PATH=$RQ_NATIVE:$PATH ;;
+	esac
+fi
 
 ok() { echo "ok - $*"; }
 notok() { echo "not ok - $*"; failed=1; }
