@@ -695,14 +695,32 @@ struct trip_key {
 	long key, idx;   /* key = column * n + row: CSC order */
 };
 
-static int
-cmp_trip(const void *a, const void *b)
+/* Sorts the triplets into perm by (column, row, addition): two stable
+ * counting sorts, by row then by column, O(ntrip + n) (qsort's merge
+ * sort of 1e5 additions was 60 % of a vehicle's start-up).  cnt: n + 1
+ * longs, tmp: ntrip. */
+static void
+sort_trip(const mbd_dae *d, struct trip_key *perm, long *cnt, long *tmp)
 {
-	const struct trip_key *x = a, *y = b;
+	long k, n = d->n;
 
-	if (x->key != y->key)
-		return x->key < y->key ? -1 : 1;
-	return x->idx < y->idx ? -1 : x->idx > y->idx;
+	memset(cnt, 0, (size_t)(n + 1) * sizeof *cnt);
+	for (k = 0; k < d->ntrip; k++)
+		cnt[d->tr[k] + 1]++;
+	for (k = 0; k < n; k++)
+		cnt[k + 1] += cnt[k];
+	for (k = 0; k < d->ntrip; k++)
+		tmp[cnt[d->tr[k]]++] = k;
+	memset(cnt, 0, (size_t)(n + 1) * sizeof *cnt);
+	for (k = 0; k < d->ntrip; k++)
+		cnt[d->tc[k] + 1]++;
+	for (k = 0; k < n; k++)
+		cnt[k + 1] += cnt[k];
+	for (k = 0; k < d->ntrip; k++) {
+		long i = tmp[k], c = cnt[d->tc[i]]++;
+		perm[c].key = d->tc[i] * n + d->tr[i];
+		perm[c].idx = i;
+	}
 }
 
 /* Greedy distance-2 colouring of the columns (Curtis, Powell & Reid,
@@ -941,11 +959,18 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	d->keep = calloc((size_t)d->ntrip + 1, 1);
 	if (!perm || !d->slot || !d->rowind || !d->colptr || !d->keep)
 		goto oom;
-	for (k = 0; k < d->ntrip; k++) {
-		perm[k].key = d->tc[k] * d->n + d->tr[k];
-		perm[k].idx = k;
+	{
+		long *cnt = malloc(((size_t)d->n + 1) * sizeof *cnt);
+		long *tmp = malloc((size_t)(d->ntrip ? d->ntrip : 1) * sizeof *tmp);
+		if (!cnt || !tmp) {
+			free(cnt);
+			free(tmp);
+			goto oom;
+		}
+		sort_trip(d, perm, cnt, tmp);
+		free(cnt);
+		free(tmp);
 	}
-	qsort(perm, (size_t)d->ntrip, sizeof *perm, cmp_trip);
 	/* unique entries in CSC order; slot of each addition */
 	u = 0;
 	for (k = 0; k < d->ntrip; k++) {
