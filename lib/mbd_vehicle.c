@@ -50,7 +50,7 @@ typedef struct vh_axle {
 	double spring_l0, spring_x[VH_MAXTAB], spring_f[VH_MAXTAB];
 	int spring_n, spring_fn;
 	double spring_scale, spring_min, spring_max, stop_k;
-	double shock_comp, shock_reb, shock_scale;
+	double shock_comp, shock_reb, shock_scale, shock_round;
 	double bk, bc, bkr, bcr;
 	double m_belt, J_belt[3], belt_k[3], belt_c[3], belt_kr[3], belt_cr[3];
 	tire_params tire;
@@ -164,6 +164,7 @@ axle_params(vh_tab *t, const char *pre, vh_axle *a)
 	padd(t, pre, "spring.stop_stiffness", P_NUM, 1, &a->stop_k, NULL, 1);
 	padd(t, pre, "shock.compression", P_NUM, 1, &a->shock_comp, NULL, 1);
 	padd(t, pre, "shock.rebound", P_NUM, 1, &a->shock_reb, NULL, 1);
+	padd(t, pre, "shock.round", P_NUM, 1, &a->shock_round, NULL, 0);
 	padd(t, pre, "shock.scale", P_NUM, 1, &a->shock_scale, NULL, 0);
 	padd(t, pre, "bushing.k", P_NUM, 1, &a->bk, NULL, 1);
 	padd(t, pre, "bushing.c", P_NUM, 1, &a->bc, NULL, 1);
@@ -309,6 +310,7 @@ axle_defaults(vh_axle *a)
 {
 	a->spring_scale = 1;
 	a->shock_scale = 1;
+	a->shock_round = 0.05;
 	tire_params_default(&a->tire);
 }
 
@@ -341,10 +343,11 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 		if (!(x->spring_l0 > 0) || !(x->spring_min < x->spring_max) ||
 		    !(x->stop_k >= 0) || !(x->spring_scale > 0) ||
 		    !(x->shock_scale >= 0) || !(x->shock_comp >= 0) ||
-		    !(x->shock_reb >= 0))
+		    !(x->shock_reb >= 0) || !(x->shock_round >= 0 &&
+		    x->shock_round < 1))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: spring or shock "
 			    "parameters out of range (free_length > 0, min_length < "
-			    "max_length, scales > 0)", name, an);
+			    "max_length, scales > 0, 0 <= shock.round < 1)", name, an);
 		if (!(x->bk > 0) || !(x->bc >= 0) || !(x->bkr >= 0) ||
 		    !(x->bcr >= 0))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: bushing parameters "
@@ -859,6 +862,20 @@ w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 	fprintf(w->fp, "\n");
 }
 
+/* The shock's tension at the rate v of its length: (cr + cc)/2 v +
+ * (cr - cc)/2 v tanh(v / vr), the rebound rate cr for v > 0, the
+ * compression rate cc for v < 0, the corner between them rounded over
+ * |v| ~ vr (the largest change 0.14 (cr - cc) vr, at |v| = 0.64 vr; 7e-4
+ * of (cr - cc)/2 v at 4 vr), tabulated at 2 VH_SHOCK_NK + 1 points over
+ * +-VH_SHOCK_SPAN vr and at +-1 m/s for a monotone cubic. */
+#define VH_SHOCK_NK 10
+#define VH_SHOCK_SPAN 4.0
+static double
+shock_force(double cc, double cr, double vr, double v)
+{
+	return 0.5 * (cr + cc) * v + 0.5 * (cr - cc) * v * tanh(v / vr);
+}
+
 /* ---- the static pose estimate ---------------------------------------------
  *
  * The design pose (the hardpoints) is far from the static pose (for the
@@ -1297,10 +1314,30 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 		char nm[32];
 		snprintf(nm, sizeof nm, "%s_spring_k", a ? "rear" : "front");
 		w_spring_curve(&w, nm, x);
-		/* the shock: tension = rate * l' (compression rate for l' < 0) */
-		fprintf(w.fp, "[curve %s_shock_c]\nx = -1 0 1\ny = %.17g 0 %.17g\n",
-		    a ? "rear" : "front", -x->shock_comp * x->shock_scale,
-		    x->shock_reb * x->shock_scale);
+		/* the shock: tension = rate * l' (compression rate for l' < 0),
+		 * the corner at l' = 0 rounded over +-shock.round by monotone
+		 * cubics (the lines stay lines beyond: pchip keeps collinear
+		 * knots' slopes); a kink there cost an error-test failure at
+		 * every reversal of the shock */
+		if (x->shock_round > 0) {
+			double cc = x->shock_comp * x->shock_scale, cr = x->shock_reb *
+			    x->shock_scale, vr = x->shock_round;
+			int k;
+			fprintf(w.fp, "[curve %s_shock_c]\ninterp = pchip\nx = -1",
+			    a ? "rear" : "front");
+			for (k = -VH_SHOCK_NK; k <= VH_SHOCK_NK; k++)
+				fprintf(w.fp, " %.17g", VH_SHOCK_SPAN * vr * k / VH_SHOCK_NK);
+			fprintf(w.fp, " 1\ny = %.17g", shock_force(cc, cr, vr, -1));
+			for (k = -VH_SHOCK_NK; k <= VH_SHOCK_NK; k++)
+				fprintf(w.fp, " %.17g", shock_force(cc, cr, vr,
+				    VH_SHOCK_SPAN * vr * k / VH_SHOCK_NK));
+			fprintf(w.fp, " %.17g\n", shock_force(cc, cr, vr, 1));
+		} else {
+			fprintf(w.fp, "[curve %s_shock_c]\nx = -1 0 1\n"
+			    "y = %.17g 0 %.17g\n", a ? "rear" : "front",
+			    -x->shock_comp * x->shock_scale,
+			    x->shock_reb * x->shock_scale);
+		}
 	}
 	w_chassis(&w, v, cg);
 	/* the rack's inner tie-rod points: the front tierod.chassis points */

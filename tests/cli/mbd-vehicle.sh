@@ -13,6 +13,7 @@
 #     acceleration and the bushing loads hold still (stated bounds), the
 #     speed is held; from the statics the start transient (rolling
 #     resistance and drive torque set in) has died out to 1 % by 0.6 s;
+#   - the shock's force follows its rounded force-velocity curve;
 #   - a half-sine cleat: the enveloping tire's effective height rises over
 #     a length of the order of the contact patch, the point tire's over
 #     the cleat's; the peak load lies in a band around the quasi-static
@@ -218,6 +219,28 @@ set -- $r
 check "symmetric road: $2 left/right channel pairs mirror-identical (worst relative $1)" \
     py "exit(0 if $1 < 1e-6 and $2 == 52 else 1)"
 check "symmetric road: no lateral motion or roll ($3 < 1e-7 m, rad)" py "exit(0 if $3 < 1e-7 else 1)"
+
+# the shock's corner at zero velocity rounded (mbd-vehicle(5) shock.round):
+# its force against the rate of its length (central differences at
+# 0.2 ms) follows (cr + cc)/2 v + (cr - cc)/2 v tanh(v / 0.05), not the
+# two lines (which differ from it by up to 70 N)
+mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.6 --dt-out 0.0002 \
+    -c 'fl_shock_f,fl_shock_length' -o shock.csv
+r=$(py "
+d = rd('shock.csv'); t, f, L = d['t'], d['fl_shock_f'], d['fl_shock_length']
+cc, cr, w = 12521.5641, 22460.0083, 0.05
+a = b = 0; n = 0
+for i in range(1, len(t) - 1):
+    v = (L[i + 1] - L[i - 1]) / (t[i + 1] - t[i - 1])
+    if abs(v) > 0.2:
+        continue
+    n += 1
+    a = max(a, abs(f[i] - (0.5 * (cr + cc) * v + 0.5 * (cr - cc) * v * math.tanh(v / w))))
+    b = max(b, abs(f[i] - (cr if v > 0 else cc) * v))
+print('%.3g %.3g %d' % (a, b, n))")
+set -- $r
+check "shock: force = the rounded curve within 10 N ($1 N over $3 rows below 0.2 m/s; the two lines: $2 N)" \
+    py "exit(0 if $1 < 10 and $2 > 30 and $3 > 100 else 1)"
 
 # a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
 py "
