@@ -150,11 +150,9 @@ SAMPLE    = grf-sample -m $(OUT)/model-$1.grf -R $(GRID_R) -I $(GRID_I) -s $(SEE
 DRIVE     = mbd-run -V $(VEHICLE) --start $(START) --distance $(DISTANCE) --speed $(SPEED) -c '$(CHANNELS)' $(MBD_OPTS)
 REDUCE    = ens-stats --merge --rainflow $(RAINFLOW) --iso2631 '$(ACCEL)=wk'
 
-.PHONY: all report figures stats runs models shard-task study-density study-mile clean
+.PHONY: all report figures stats runs models shards tracks shard-task study-density study-mile clean
 .SECONDEXPANSION:
 .DELETE_ON_ERROR:
-# every file is kept: a rerun redoes only what is missing
-.SECONDARY:
 
 # The whole study (make -j JOBS) with its progress line on stderr (runs
 # done of total, elapsed, ETA).
@@ -168,6 +166,9 @@ figures: $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS)))
 stats: $(STATS) $(DAMAGE)
 runs: $(RUNFILES)
 models: $(MODELS)
+# (named here, so that make keeps them as the study's files, not intermediates)
+shards: $(SHARDS)
+tracks: $(foreach k,$(KERNELS),$(call tracks,$k))
 
 $(TMP) $(OUT):
 	mkdir -p $@
@@ -231,9 +232,9 @@ shard-task: $$(if $$(ID),$$(word $$(ID),$$(SHARDS)))
 
 ## ---- SE against OU run by run (common random numbers) ---------------------------
 # runs/diff/I.csv: the SE run I minus the OU run I, channel by channel
-$(OUT)/runs/diff/%.csv: $(OUT)/runs/se/%.csv $(OUT)/runs/ou/%.csv | $(TMP)
+$(OUT)/runs/diff/%.csv: $(STUDY)/paired.awk $(OUT)/runs/se/%.csv $(OUT)/runs/ou/%.csv | $(TMP)
 	@mkdir -p $(@D)
-	awk -F, -f $(STUDY)/paired.awk $^ > $(TMP)/diff-$*.csv
+	awk -F, -f $(STUDY)/paired.awk $(OUT)/runs/se/$*.csv $(OUT)/runs/ou/$*.csv > $(TMP)/diff-$*.csv
 	mv $(TMP)/diff-$*.csv $@
 
 $(OUT)/stats-diff.csv: $(addprefix $(OUT)/runs/diff/,$(addsuffix .csv,$(IDX))) | $(TMP)
@@ -247,9 +248,9 @@ $(OUT)/scan.csv: $(SCAN) | $(TMP)
 	mv $(TMP)/$(@F) $@
 
 # krige-K.csv: x,y,scan,mean,sd: the posterior mean and predictive sd of y
-$(OUT)/krige-%.csv: $(OUT)/model-%.grf $(OUT)/scan.csv $(MEAS) | $(TMP)
-	grf-sample -m $< -R $(HOLD_R) -I $(GRID_I) --mean | road-to-rgr -f xyz -o $(TMP)/$*.mean
-	grf-sample -m $< -R $(HOLD_R) -I $(GRID_I) --std --with-noise | road-to-rgr -f xyz -o $(TMP)/$*.sd
+$(OUT)/krige-%.csv: $(STUDY)/krige.awk $(OUT)/model-%.grf $(OUT)/scan.csv $(MEAS) | $(TMP)
+	grf-sample -m $(OUT)/model-$*.grf -R $(HOLD_R) -I $(GRID_I) --mean | road-to-rgr -f xyz -o $(TMP)/$*.mean
+	grf-sample -m $(OUT)/model-$*.grf -R $(HOLD_R) -I $(GRID_I) --std --with-noise | road-to-rgr -f xyz -o $(TMP)/$*.sd
 	awk -F, -f $(STUDY)/krige.awk $(MEAS) $(TMP)/$*.mean $(TMP)/$*.sd $(OUT)/scan.csv > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@; rm -f $(TMP)/$*.mean $(TMP)/$*.sd
 
@@ -265,12 +266,12 @@ $(OUT)/tracks/scan.csv: $(SCAN) | $(TMP)
 	mv $(TMP)/track-scan.csv $@
 
 # psd-K.csv: n (cycles/m), G (m^3), the averaged displacement PSD
-$(OUT)/psd-scan.csv: $(OUT)/tracks/scan.csv | $(TMP)
-	awk -F, -f $(STUDY)/psd.awk $^ > $(TMP)/$(@F)
+$(OUT)/psd-scan.csv: $(STUDY)/psd.awk $(OUT)/tracks/scan.csv | $(TMP)
+	awk -F, -f $< $(OUT)/tracks/scan.csv > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@
 
-$(OUT)/psd-%.csv: $$(call tracks,$$*) | $(TMP)
-	awk -F, -f $(STUDY)/psd.awk $^ > $(TMP)/$(@F)
+$(OUT)/psd-%.csv: $(STUDY)/psd.awk $$(call tracks,$$*) | $(TMP)
+	awk -F, -f $< $(filter-out $<,$^) > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@
 
 ## ---- Surfaces for fig5 -----------------------------------------------------------
@@ -280,7 +281,7 @@ $(OUT)/surface-%.csv: $(OUT)/model-$(FIG5K).grf | $(TMP)
 
 ## ---- Tables ---------------------------------------------------------------------
 # numbers.csv: every number of the report (name,value,unit) from the tables above
-$(OUT)/numbers.csv: $(MODELS) $(STATS) $(DAMAGE) $(if $(PAIRED),$(OUT)/stats-diff.csv) \
+$(OUT)/numbers.csv: $(STUDY)/numbers.sh $(MODELS) $(STATS) $(DAMAGE) $(if $(PAIRED),$(OUT)/stats-diff.csv) \
     $(if $(SCAN),$(addprefix $(OUT)/krige-,$(addsuffix .csv,$(KERNELS)))) | $(TMP)
 	sh $(STUDY)/numbers.sh $(OUT) '$(LOAD)' '$(ACCEL)' '$(KERNELS)' > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@

@@ -8,8 +8,8 @@ f = dir.'/stats-diff.csv'
 num(name) = system("awk -F, '$1 == \"".name."\" { print $2 }' ".dir."/numbers.csv")
 stats f using 1 nooutput
 set xrange [STATS_min:STATS_max]
-set title sprintf("Fig. 14 - SE minus OU, run by run on the same road noise: %s\ndamage-equivalent load difference %s N (95%% CI of the mean %s .. %s N, %s pairs)", \
-    load, num('diff.del_mean'), num('diff.del_ci_lo'), num('diff.del_ci_hi'), num('diff.n'))
+set title sprintf("Fig. 14 - SE minus OU, run by run on the same road noise: %s\ndamage-equivalent load range difference %.0f N (95%% CI of the mean difference %.0f .. %.0f N, %d pairs)", \
+    load, num('diff.del_mean') + 0, num('diff.del_ci_lo') + 0, num('diff.del_ci_hi') + 0, num('diff.n') + 0)
 set xlabel 'time after the settle t (s)'
 set ylabel sprintf('paired difference of %s, SE - OU (N)', load)
 

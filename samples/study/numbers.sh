@@ -61,8 +61,9 @@ done
 # Cornish-Fisher expansion in 1/nu, Abramowitz & Stegun 26.7.5), and how
 # many runs load more on SE.
 if [ -f "$out/stats-diff.csv" ]; then
-	awk -F, -v del="${load}_del" '/^#/ { next }
-	    FNR == 1 { f++; for (i = 1; i <= NF; i++) c[$i] = i; next }
+	awk -F, -v del="${load}_del" 'FNR == 1 { f++; h = 0 }
+	    /^#/ { next }
+	    !h { for (i = 1; i <= NF; i++) c[$i] = i; h = 1; next }
 	    f == 1 { a[$1] = $c[del]; next }
 	    f == 2 { d = a[$1] - $c[del]; s += d; ss += d * d; n++; if (d > 0) up++ }
 	    END {

@@ -48,9 +48,11 @@ done
 check "study: the report names its bands and programs${missing:+ (lacks$missing)}" [ -z "$missing" ]
 check "study: no bare '95% CI' in the report" sh -c "! grep -q '95% CI[^ ]\|95% CI [^o]' $o/report.html"
 # the numbers behind the figures: a real fit, loads of a vehicle's size
-awk -F, '$1 == "se.ell_x" { e = $2 } $1 == "se.del_mean" { d = $2 } $1 == "ou.heldout_coverage95" { c = $2 }
-    END { exit !(e > 0.05 && e < 2 && d > 10 && d < 1e5 && c > 0.5 && c <= 1) }' $o/numbers.csv &&
-    ok "study: numbers.csv holds a fitted length-scale, a damage-equivalent load and a coverage" ||
+awk -F, -v n=$runs '$1 == "se.ell_x" { e = $2 } $1 == "se.del_mean" { d = $2 } $1 == "ou.heldout_coverage95" { c = $2 }
+    $1 == "diff.n" { p = $2 } $1 == "diff.del_ci_lo" { lo = $2 } $1 == "diff.del_ci_hi" { hi = $2 }
+    /nan|inf/ { bad = 1 }
+    END { exit !(!bad && e > 0.05 && e < 2 && d > 10 && d < 1e5 && c > 0.5 && c <= 1 && p == n && lo < hi) }' $o/numbers.csv &&
+    ok "study: numbers.csv holds a fitted length-scale, damage-equivalent loads, a coverage, the paired difference of $runs runs, no NaN" ||
     notok "study: numbers.csv: $(head -c 400 $o/numbers.csv)"
 mv out ref
 
