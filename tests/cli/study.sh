@@ -114,8 +114,9 @@ slurm_stop() { # TERM, up to 15 s to exit, then KILL
 slurm_start() {
 	S=$TEST_TMP/slurm
 	mkdir -p "$S/munge" "$S/state" "$S/spool" || return 1
-	# munged wants its socket's directories searchable by all
-	chmod 755 "$S" "$S/munge" "$TEST_TMP" "$(dirname "$TEST_TMP")" || return 1
+	# munged wants the directories of its socket searchable by all: add
+	# the search bits only (a+x never takes a permission away)
+	chmod a+x "$S" "$S/munge" "$TEST_TMP" "$(dirname "$TEST_TMP")" || return 1
 	chown munge:munge "$S/munge" || return 1
 	runuser -u munge -- munged --socket="$S/munge/socket" --pid-file="$S/munge/munged.pid" \
 	    --log-file="$S/munge/munged.log" --seed-file="$S/munge/seed" || return 1
