@@ -140,6 +140,22 @@ struct grf_sampler {
 	size_t nR;            /* doubles of R */
 	double *ky;           /* sep: unit Ky's first column */
 	fftw_plan fwd, bwd;
+	/* fft off the lattice (off): the draw at the data is the circulant
+	 * draw's trigonometric interpolant; K_GD b summed directly */
+	int off;
+	int interp[2];        /* axis interpolated (else data on nodes) */
+	int rows;             /* sep: the data's y as extra cross-track rows */
+	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
+	size_t nyd;           /* the data's distinct rows */
+	size_t *drow;         /* n: datum's row */
+	double *rowy;         /* nyd: row's ty */
+	size_t q, ncol;       /* sep: off-lattice rows; columns my + q */
+	double *Crow;         /* sep: nyd x ncol row coefficients */
+	double err_rows;      /* sep: the rows' covariance error / sigma2 */
+	double bound;         /* |cov - k| / sigma2 at the data, at most */
+	double kreach[2];     /* krige_direct: reach per axis, m */
+	double ktol;          /* ... beyond which k < ktol sigma2 */
+	double mean_err;      /* the mean's truncation / sigma, at most */
 	/* stream */
 	grf_stream *st;
 	size_t sny;           /* the stream's slice: ny, or 1 for a profile */
@@ -153,6 +169,8 @@ typedef struct ws {
 	double *zd;           /* n: the draw at the data */
 	double *w;            /* dense: nf normals */
 	double *T;            /* fft sep: the field on the lattice rows */
+	double *G;            /* fft off: a data row's spectrum */
+	double *kb;           /* fft off: nx + ny for krige_direct */
 	float *buf;           /* threads > 1: nx ny floats */
 } ws;
 
@@ -502,9 +520,11 @@ fft_mem(const grf_sampler *s, size_t mx, size_t my)
 		crow = (double)mx;
 		spec = (double)(mx / 2 + 1) * (double)(my / 2 + 1);
 	}
-	wsb = (s->sep ? 0 : M * 8) + crow * (double)(s->sep ? my : my / 2 +
-	    1) * 16 + (fft_f_is_T(s) ? 0 : (double)s->nf * 8) +
+	wsb = (s->sep ? 0 : M * 8) + crow * (double)(s->sep ? my + s->q :
+	    my / 2 + 1) * 16 + (fft_f_is_T(s) ? 0 : (double)s->nf * 8) +
 	    (double)s->n * 8;
+	if (s->off)   /* a row's spectrum, krige_direct's factors */
+		wsb += 2 * (double)mx * 8 + (double)(s->g.nx + s->g.ny) * 8;
 	if (s->sep)
 		wsb += (double)s->cnx * (double)my * 8;
 	if (T > 1)
@@ -599,6 +619,9 @@ embed_spectrum(grf_sampler *s, size_t mx, size_t my, double *ratio,
 	return RQ_OK;
 }
 
+static int setup_rows(grf_sampler *s, const double *Q, const double *lam,
+    rq_err *e);
+
 /* Separable kernel: the unit cross-track covariance Ky (cny x cny,
  * Toeplitz, s->ky its first column) and its symmetric square root Sy =
  * Q diag(sqrt(lambda)) Q^T (LAPACKE dsyevd; eigenvalues below 0 are
@@ -608,6 +631,8 @@ setup_cross(grf_sampler *s, rq_err *e)
 {
 	size_t n = s->cny, i, j, k;
 	double *Q = malloc(n * n * sizeof *Q), *lam = malloc(n * sizeof *lam);
+	double *sl;
+	int rc;
 
 	s->ky = malloc(n * sizeof *s->ky);
 	s->Sy = malloc(n * n * sizeof *s->Sy);
@@ -628,39 +653,55 @@ setup_cross(grf_sampler *s, rq_err *e)
 		return rq_err_set(e, RQ_ECOMPUTE, "the cross-track covariance "
 		    "of %zu nodes could not be diagonalised", n);
 	}
+	if (!(sl = malloc(n * sizeof *sl))) {
+		free(Q);
+		free(lam);
+		return oom(e);
+	}
 	for (k = 0; k < n; k++)
-		lam[k] = lam[k] > 0 ? sqrt(lam[k]) : 0;
+		sl[k] = lam[k] > 0 ? sqrt(lam[k]) : 0;
 	for (j = 0; j < n; j++)
 		for (i = 0; i <= j; i++) {
 			double t = 0;
 			for (k = 0; k < n; k++)
-				t += Q[i + k * n] * lam[k] * Q[j + k * n];
+				t += Q[i + k * n] * sl[k] * Q[j + k * n];
 			s->Sy[i + j * n] = s->Sy[j + i * n] = t;
 		}
+	s->ncol = n;
+	rc = s->off ? setup_rows(s, Q, lam, e) : RQ_OK;
+	free(sl);
 	free(Q);
 	free(lam);
-	return RQ_OK;
+	return rc;
 }
 
-/* The kernel's reach along axis d (0 x, 1 y): the smallest L < nmax
- * with |k| <= EMBED_TAIL_TOL sigma2 at lag (L + 1) steps (the other
- * axis at lag 0), or nmax if there is none. */
+/* The kernel's reach along axis d at lattice step `step`: the smallest
+ * L < nmax with |k| <= tol sigma2 at lag (L + 1) steps (the other axis
+ * at lag 0), or nmax. */
 static size_t
-kernel_reach(const grf_sampler *s, int d, size_t nmax)
+reach_at(const grf_kernel *k, int d, double step, double tol, size_t nmax)
 {
-	double step = d == 0 ? s->ldx : s->ldy, x0[GRF_MAX_DIM] = { 0 };
-	double x[GRF_MAX_DIM] = { 0 }, k;
-	int sep = grf_kernel_separable(s->k.kind);
+	double x0[GRF_MAX_DIM] = { 0 }, x[GRF_MAX_DIM] = { 0 }, v;
+	int sep = grf_kernel_separable(k->kind);
 	size_t L;
 
 	for (L = 0; L < nmax; L++) {
 		x[d] = (double)(L + 1) * step;
-		k = sep ? grf_kernel_factor(&s->k, d, x[d], NULL) :
-		    grf_kernel_eval(&s->k, x, x0, NULL) / s->k.sigma2;
-		if (fabs(k) <= EMBED_TAIL_TOL)
+		v = sep ? grf_kernel_factor(k, d, x[d], NULL) :
+		    grf_kernel_eval(k, x, x0, NULL) / k->sigma2;
+		if (fabs(v) <= tol)
 			return L;
 	}
 	return nmax;
+}
+
+/* The kernel's reach along axis d (0 x, 1 y) on the computational
+ * lattice at EMBED_TAIL_TOL. */
+static size_t
+kernel_reach(const grf_sampler *s, int d, size_t nmax)
+{
+	return reach_at(&s->k, d, d == 0 ? s->ldx : s->ldy, EMBED_TAIL_TOL,
+	    nmax);
 }
 
 /* Circle length for an axis of n nodes, kernel reach L, growth factor
@@ -674,6 +715,649 @@ axis_len(size_t n, size_t L, double grow)
 	if (grow == 1 && n + L < 2 * (n - 1))
 		return fft_size(n + L);
 	return fft_size((size_t)ceil(2.0 * (double)(n - 1) * grow));
+}
+
+/* ---------------------------------------------------------------- */
+/* fft off the lattice: the circulant draw's trigonometric interpolant
+ * at the data (grf_sample.h) */
+
+/* The two-sided mass of the unit spectral density of the kernel's
+ * restriction to axis d, k(u e_d) / sigma2, at |omega| >= W cycles per
+ * metre (an upper bound).  se: S(w) = sqrt(2 pi) l exp(-2 pi^2 l^2 w^2),
+ * mass erfc(sqrt2 pi l W).  Matern nu (ou and matern12: nu = 1/2; R&W
+ * eq. 4.15 with D = 1): S(w) ~ (2 nu / l^2 + 4 pi^2 w^2)^-(nu + 1/2);
+ * with w = sqrt(2 nu) tan(theta) / (2 pi l) the mass is int_0^phi
+ * sin^p / int_0^(pi/2) sin^p, p = 2 nu - 1, phi = atan(sqrt(2 nu) /
+ * (2 pi l W)); the numerator is at most phi^(p+1)/(p+1) max(1,
+ * (sin phi / phi)^p) (sin t / t decreases on [0, pi/2]). */
+static double
+spec_tail(const grf_kernel *k, int d, double W)
+{
+	double ell = 1 / k->inv_ell[d], nu, p, phi, num, den;
+
+	if (!(W > 0))
+		return 1;
+	if (k->kind == GRF_SE)
+		return erfc(M_SQRT2 * M_PI * ell * W);
+	nu = k->kind == GRF_M32 ? 1.5 : k->kind == GRF_M52 ? 2.5 :
+	    k->kind == GRF_MATERN ? k->nu : 0.5;
+	p = 2 * nu - 1;
+	phi = atan(sqrt(2 * nu) / (2 * M_PI * ell * W));
+	num = exp((p + 1) * log(phi)) / (p + 1);
+	if (p < 0)
+		num *= exp(p * log(sin(phi) / phi));
+	den = 0.5 * sqrt(M_PI) * exp(lgamma(nu) - lgamma(nu + 0.5));
+	return fmin(1, num / den);
+}
+
+/* Circle length of an interpolated axis of n nodes, reach L: at least
+ * n + L (the lags of the lattice) and 2 (L + 1) (the kernel negligible
+ * at the wrap-around, so that the circulant is the periodised kernel
+ * sampled: the spectral bound applies), grown by `grow`. */
+static size_t
+axis_len_off(size_t n, size_t L, double grow)
+{
+	double w = (double)(n + L > 2 * (L + 1) ? n + L : 2 * (L + 1));
+
+	return fft_size((size_t)ceil(w * grow));
+}
+
+/* The sum of |k| / sigma2 over the lattice nodes at lag u >= u0 along
+ * axis d (all lags along the other axis of a 2-D non-separable kernel),
+ * bounded from above: k decreases in each |u_d|, so a block of b x c
+ * nodes is at most b c times its corner nearest the origin; blocks grow
+ * so that at most ~WRAP_CELLS corners are evaluated.  Stops where the
+ * kernel is below WRAP_ZERO (its remaining sum then below 1e-30). */
+#define WRAP_CELLS 4096
+#define REACH_MAX ((size_t)1 << 40)
+#define WRAP_ZERO 1e-40
+static double
+wrap_sum(const grf_sampler *s, int d, size_t u0)
+{
+	const grf_kernel *k = &s->k;
+	double h = d ? s->ldy : s->ldx, ho = d ? s->ldx : s->ldy;
+	double x0[GRF_MAX_DIM] = { 0 }, x[GRF_MAX_DIM] = { 0 }, sum = 0;
+	int two = s->dim == 2 && !s->sep, o = 1 - d;
+	size_t nu = reach_at(k, d, h, WRAP_ZERO, REACH_MAX);
+	size_t nv = two ? reach_at(k, o, ho, WRAP_ZERO,
+	    REACH_MAX) + 1 : 1;
+	size_t bu, bv, u, v;
+
+	nu = nu + 1 > u0 ? nu + 1 - u0 : 0;
+	if (nu == 0)
+		return 0;
+	bu = nu / WRAP_CELLS + 1;
+	bv = nv / WRAP_CELLS + 1;
+	for (u = 0; u < nu; u += bu)
+		for (v = 0; v < nv; v += bv) {
+			double kv;
+			x[d] = (double)(u0 + u) * h;
+			if (two)
+				x[o] = (double)v * ho;
+			kv = grf_kernel_separable(k->kind) ?
+			    grf_kernel_factor(k, d, x[d], NULL) :
+			    grf_kernel_eval(k, x, x0, NULL) / k->sigma2;
+			/* the other axis's lags v and -v, except v = 0 */
+			sum += fabs(kv) * (double)bu * (double)bv * (two && v ?
+			    2 : 1);
+		}
+	/* the tail beyond nu: below WRAP_ZERO per node, ~ geometric */
+	return sum;
+}
+
+/* The bound on |cov - k| / sigma2 left by the interpolant along axis d
+ * (circle m, lattice span cells): three times the aliased spectral mass
+ * beyond W = (1/2 - 1/m) / h (R&W 4.2; the sampled periodic kernel's
+ * interpolant differs from it by at most twice the mass beyond the
+ * Nyquist frequency, the real interpolant's Nyquist term by once more),
+ * plus four times the kernel's sum beyond the wrap-around (the circulant
+ * against the periodised kernel, and that against the kernel at the
+ * lags used). */
+static double
+axis_bound(const grf_sampler *s, int d, size_t m, size_t span)
+{
+	double h = d ? s->ldy : s->ldx;
+	size_t u0 = (m + 1) / 2 < m - span ? (m + 1) / 2 : m - span;
+
+	return 3 * spec_tail(&s->k, d, (0.5 - 1.0 / (double)m) / h) +
+	    4 * wrap_sum(s, d, u0);
+}
+
+/* Lattice extent of axis d at refinement r: lo .. hi in cells of h / r
+ * from the grid's first node, spanning the grid and the data. */
+static void
+axis_extent(const grf_sampler *s, int d, size_t r, long *lo, long *hi)
+{
+	double o0 = d ? s->g.y0 : s->g.x0, h = (d ? s->g.dy : s->g.dx) /
+	    (double)r;
+	size_t nG = d ? s->g.ny : s->g.nx, i;
+
+	*lo = 0;
+	*hi = (long)((nG - 1) * r);
+	for (i = 0; i < s->n; i++) {
+		double t = (s->xd[i * s->dim + d] - o0) / h;
+		if (floor(t + LATTICE_SNAP) < (double)*lo)
+			*lo = (long)floor(t + LATTICE_SNAP);
+		if (ceil(t - LATTICE_SNAP) > (double)*hi)
+			*hi = (long)ceil(t - LATTICE_SNAP);
+	}
+}
+
+/* The smallest refinement r <= GRF_OFF_REFINE_MAX of interpolated axis
+ * d whose aliasing term meets GRF_COND_TOL / 4, or 0 (the last term in
+ * *eb). */
+static size_t
+refine_off(grf_sampler *s, int d, double *eb)
+{
+	double H = d ? s->g.dy : s->g.dx;
+	size_t r, L, cn, m;
+	long lo, hi;
+
+	for (r = 1; r <= GRF_OFF_REFINE_MAX; r++) {
+		double h = H / (double)r;
+		/* the tail at the Nyquist frequency itself first: it falls
+		 * with W, so a refinement failing it fails at any circle */
+		*eb = 3 * spec_tail(&s->k, d, 0.5 / h);
+		if (*eb > GRF_COND_TOL / 4)
+			continue;
+		axis_extent(s, d, r, &lo, &hi);
+		cn = (size_t)(hi - lo + 1);
+		L = reach_at(&s->k, d, h, EMBED_TAIL_TOL, REACH_MAX);
+		m = axis_len_off(cn, L, 1);
+		*eb = 3 * spec_tail(&s->k, d, (0.5 - 1.0 / (double)m) / h);
+		if (*eb <= GRF_COND_TOL / 4)
+			return r;
+	}
+	return 0;
+}
+
+/* The number of distinct data y, counted up to FFT_SEP_MAX_NY + 1. */
+static size_t
+distinct_y(const grf_sampler *s)
+{
+	size_t i, j, nd = 0;
+
+	for (i = 0; i < s->n && nd <= FFT_SEP_MAX_NY; i++) {
+		for (j = 0; j < i && s->xd[j * 2 + 1] != s->xd[i * 2 + 1]; j++)
+			;
+		nd += j == i;
+	}
+	return nd;
+}
+
+/* Places the data off the lattice (s->off): per axis, the refinement
+ * that fits the data (<= GRF_REFINE_MAX) when there is one (the axis is
+ * then exact: the data at lattice nodes), else the smallest that meets
+ * the error goal (interpolated).  A separable kernel on up to
+ * FFT_SEP_MAX_NY lateral nodes whose data's y fit no refinement keeps
+ * the grid's rows and carries the data's rows as extra rows of the
+ * cross-track factor (s->rows).  Fills s->tx, s->ty (lattice cells from
+ * the lattice's first node), s->drow, s->rowy, s->nyd.  Returns 0, 1
+ * when no refinement meets the goal (why into msg), or an error. */
+static int
+lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
+{
+	size_t r[2] = { 1, 1 }, i, j, nyd = 0;
+	long lo[2] = { 0, 0 }, hi[2] = { 0, 0 };
+	int d, exact[2] = { 1, 1 };
+	double eb = 0;
+
+	s->off = 1;
+	for (d = 0; d < s->dim; d++) {
+		size_t fit = refine_axis(s, d, 0, s->n);
+		if (fit) {
+			r[d] = fit;
+			continue;
+		}
+		exact[d] = 0;
+		if (d == 1 && grf_kernel_separable(s->k.kind) &&
+		    s->g.ny <= FFT_SEP_MAX_NY && distinct_y(s) <=
+		    FFT_SEP_MAX_NY) {
+			s->rows = 1;
+			continue;
+		}
+		if ((r[d] = refine_off(s, d, &eb)) == 0) {
+			snprintf(msg, msglen, "the data's %s are off the grid "
+			    "lattice, and the circulant draw's interpolant "
+			    "along %s leaves an aliasing error of %.2g sigma2 "
+			    "even on the lattice refined %d times, above the "
+			    "goal of %g sigma2", d ? "y" : "x", d ? "y" : "x",
+			    eb, GRF_OFF_REFINE_MAX, GRF_COND_TOL);
+			return 1;
+		}
+	}
+	s->rx = r[0];
+	s->ry = r[1];
+	s->interp[0] = !exact[0];
+	s->interp[1] = s->dim == 2 && !exact[1] && !s->rows;
+	for (d = 0; d < s->dim; d++)
+		if (d == 1 && s->rows)
+			hi[1] = (long)s->g.ny - 1;   /* the grid's rows */
+		else
+			axis_extent(s, d, r[d], &lo[d], &hi[d]);
+	{
+		size_t bny = s->dim == 2 ? (s->g.ny - 1) * s->ry + 1 : 1;
+		if (((double)(s->g.nx - 1) * (double)s->rx + 1) * (double)bny
+		    >= (double)GRF_NOISE_EXTRA) {
+			snprintf(msg, msglen, "the grid lattice refined %zu x "
+			    "%zu for the data has more than 2^48 nodes", s->rx,
+			    s->ry);
+			return 1;
+		}
+	}
+	if (s->dim == 2)
+		snprintf(s->rstr, sizeof s->rstr, "%zu x %zu", s->rx, s->ry);
+	else
+		snprintf(s->rstr, sizeof s->rstr, "%zu", s->rx);
+	s->ldx = s->g.dx / (double)s->rx;
+	s->ldy = s->g.dy / (double)s->ry;
+	s->cnx = (size_t)(hi[0] - lo[0] + 1);
+	s->cny = s->dim == 2 ? (size_t)(hi[1] - lo[1] + 1) : 1;
+	s->ox = (size_t)-lo[0];
+	s->oy = (size_t)-lo[1];
+	s->tx = malloc(s->n * sizeof *s->tx);
+	s->ty = malloc(s->n * sizeof *s->ty);
+	s->drow = malloc(s->n * sizeof *s->drow);
+	s->rowy = malloc(s->n * sizeof *s->rowy);
+	if (!s->tx || !s->ty || !s->drow || !s->rowy)
+		return oom(e);
+	for (i = 0; i < s->n; i++) {
+		const double *x = s->xd + i * s->dim;
+		s->tx[i] = (x[0] - s->g.x0) / s->ldx - (double)lo[0];
+		if (exact[0])
+			s->tx[i] = nearbyint(s->tx[i]);
+		s->ty[i] = 0;
+		if (s->dim == 2) {
+			s->ty[i] = (x[1] - s->g.y0) / s->ldy - (double)lo[1];
+			if (exact[1] || (s->rows && fabs(s->ty[i] -
+			    nearbyint(s->ty[i])) <= LATTICE_SNAP &&
+			    s->ty[i] > -0.5 && s->ty[i] < (double)s->cny - 0.5))
+				s->ty[i] = nearbyint(s->ty[i]);
+		}
+		/* the data's distinct rows (y) */
+		for (j = 0; j < nyd && s->rowy[j] != s->ty[i]; j++)
+			;
+		if (j == nyd)
+			s->rowy[nyd++] = s->ty[i];
+		s->drow[i] = j;
+	}
+	s->nyd = nyd;
+	for (j = 0; s->rows && j < nyd; j++)
+		if (!(s->rowy[j] == nearbyint(s->rowy[j]) && s->rowy[j] >= 0 &&
+		    s->rowy[j] < (double)s->cny))
+			s->q++;
+	return 0;
+}
+
+/* sep rows: the coefficients of each data row over the ncol columns of
+ * the x-transformed noise (grf_sample.h).  A data row on the lattice
+ * row j is Sy's row j.  The q off-lattice rows a are [B_a, Lr_a]:
+ * B = K_qy Q L^-1/2 Q^T on the eigenpairs (Q, L) of Ky above
+ * ROW_EIG_CUT of the largest, so that Sy B^T = K_yq but for the
+ * dropped components, and Lr = (K_qq - B B^T)^1/2 (negative eigenvalues,
+ * round-off, taken as 0) on q fresh noise columns: their joint
+ * covariance with the lattice rows is the kernel's but for the errors
+ * measured into s->err_rows. */
+#define ROW_EIG_CUT 1e-13
+static int
+setup_rows(grf_sampler *s, const double *Q, const double *lam, rq_err *e)
+{
+	size_t n = s->cny, q = 0, nc, a, b, r, j, c;
+	double lmax = lam[n - 1], *kq = NULL, *S = NULL, *W = NULL;
+	double *ev = NULL, err = 0;
+	size_t *xr = malloc(s->nyd * sizeof *xr);
+
+	for (r = 0; xr && r < s->nyd; r++) {
+		double t = s->rowy[r];
+		xr[r] = t == nearbyint(t) && t >= 0 && t < (double)n ? (size_t)-1 :
+		    q++;
+	}
+	s->q = q;
+	s->ncol = nc = n + q;
+	s->Crow = calloc(s->nyd * nc, sizeof *s->Crow);
+	kq = malloc((q ? q : 1) * n * sizeof *kq);
+	S = malloc((q ? q * q : 1) * sizeof *S);
+	W = malloc((q ? q * q : 1) * sizeof *W);
+	ev = malloc((q ? q : 1) * sizeof *ev);
+	if (!xr || !s->Crow || !kq || !S || !W || !ev) {
+		free(xr);
+		free(kq);
+		free(S);
+		free(W);
+		free(ev);
+		return oom(e);
+	}
+	for (r = 0; r < s->nyd; r++) {
+		double *cr = s->Crow + r * nc;
+		if (xr[r] == (size_t)-1) {
+			j = (size_t)s->rowy[r];
+			memcpy(cr, s->Sy + j * n, n * sizeof *cr);
+			continue;
+		}
+		a = xr[r];
+		for (j = 0; j < n; j++)
+			kq[a * n + j] = grf_kernel_factor(&s->k, 1, (s->rowy[r] -
+			    (double)j) * s->ldy, NULL);
+		for (c = 0; c < n; c++) {   /* eigenpair c */
+			double t = 0;
+			if (!(lam[c] > ROW_EIG_CUT * lmax))
+				continue;
+			for (j = 0; j < n; j++)
+				t += Q[j + c * n] * kq[a * n + j];
+			t /= sqrt(lam[c]);
+			for (j = 0; j < n; j++)
+				cr[j] += Q[j + c * n] * t;
+		}
+		/* Sy B_a^T against k_qy */
+		for (j = 0; j < n; j++) {
+			double t = 0;
+			for (c = 0; c < n; c++)
+				t += s->Sy[j * n + c] * cr[c];
+			err = fmax(err, fabs(t - kq[a * n + j]));
+		}
+	}
+	if (q) {
+		/* K_qq - B B^T, its square root into the extra columns */
+		size_t ra[FFT_SEP_MAX_NY], k2;
+		for (r = 0; r < s->nyd; r++)
+			if (xr[r] != (size_t)-1)
+				ra[xr[r]] = r;
+		for (a = 0; a < q; a++)
+			for (b = 0; b < q; b++) {
+				const double *ca = s->Crow + ra[a] * nc;
+				const double *cb = s->Crow + ra[b] * nc;
+				double t = grf_kernel_factor(&s->k, 1,
+				    (s->rowy[ra[a]] - s->rowy[ra[b]]) * s->ldy,
+				    NULL);
+				for (c = 0; c < n; c++)
+					t -= ca[c] * cb[c];
+				S[a + b * q] = t;
+			}
+		memcpy(W, S, q * q * sizeof *W);
+		if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'L', (lapack_int)q,
+		    W, (lapack_int)q, ev) != 0) {
+			free(xr);
+			free(kq);
+			free(S);
+			free(W);
+			free(ev);
+			return rq_err_set(e, RQ_ECOMPUTE, "the data rows' "
+			    "residual cross-track covariance could not be "
+			    "diagonalised");
+		}
+		for (k2 = 0; k2 < q; k2++)
+			ev[k2] = ev[k2] > 0 ? sqrt(ev[k2]) : 0;
+		for (a = 0; a < q; a++)
+			for (b = 0; b < q; b++) {
+				double t = 0;
+				for (k2 = 0; k2 < q; k2++)
+					t += W[a + k2 * q] * ev[k2] * W[b + k2 *
+					    q];
+				s->Crow[ra[a] * nc + n + b] = t;
+			}
+		/* the rows' joint covariance against K_qq */
+		for (a = 0; a < q; a++)
+			for (b = 0; b < q; b++) {
+				double t = 0;
+				for (c = n; c < nc; c++)
+					t += s->Crow[ra[a] * nc + c] *
+					    s->Crow[ra[b] * nc + c];
+				err = fmax(err, fabs(t - S[a + b * q]));
+			}
+	}
+	s->err_rows = err;
+	free(xr);
+	free(kq);
+	free(S);
+	free(W);
+	free(ev);
+	return RQ_OK;
+}
+
+/* Twiddles e^(2 pi i k t / m) are advanced by a rotation and recomputed
+ * from the angle every TWIDDLE_SYNC steps (the rotation's round-off
+ * grows by ~1e-16 per step). */
+#define TWIDDLE_SYNC 32
+
+static void
+twiddle(double t, size_t k, size_t m, double *c, double *sn)
+{
+	double a = 2 * M_PI * fmod((double)k * t, (double)m) / (double)m;
+
+	*c = cos(a);
+	*sn = sin(a);
+}
+
+/* The real trigonometric interpolant at t (cells) of a real line of m
+ * points from its half spectrum G[0 .. m/2] (re, im), already scaled so
+ * that the inverse c2r transform gives the line: G_0 + 2 sum_k Re(G_k
+ * e^(2 pi i k t/m)) + Re G_(m/2) cos(pi t). */
+static double
+line_eval(const double *G, size_t m, double t)
+{
+	double v = G[0], c = 1, sn = 0, c1, s1;
+	size_t k;
+
+	if (m < 2)
+		return v;
+	t = fmod(t, (double)m);
+	twiddle(t, 1, m, &c1, &s1);
+	for (k = 1; 2 * k < m; k++) {
+		double cn;
+		if (k % TWIDDLE_SYNC == 0)
+			twiddle(t, k, m, &c, &sn);
+		else {
+			cn = c * c1 - sn * s1;
+			sn = sn * c1 + c * s1;
+			c = cn;
+		}
+		v += 2 * (G[2 * k] * c - G[2 * k + 1] * sn);
+	}
+	if (m % 2 == 0)
+		v += G[m] * cos(M_PI * t);
+	return v;
+}
+
+/* The same for a complex line G[0 .. m-1] of a 2-D spectrum folded over
+ * y: Re sum_k G_k e^(2 pi i k' t/m), k' = k - m above m/2, the Nyquist
+ * term with cos(pi t). */
+static double
+cline_eval(const double *G, size_t m, double t)
+{
+	double v = G[0], c = 1, sn = 0, c1, s1;
+	size_t k;
+
+	if (m < 2)
+		return v;
+	t = fmod(t, (double)m);
+	twiddle(t, 1, m, &c1, &s1);
+	for (k = 1; 2 * k < m; k++) {
+		double cn;
+		const double *p = G + 2 * k, *q = G + 2 * (m - k);
+		if (k % TWIDDLE_SYNC == 0)
+			twiddle(t, k, m, &c, &sn);
+		else {
+			cn = c * c1 - sn * s1;
+			sn = sn * c1 + c * s1;
+			c = cn;
+		}
+		/* Re(p e^(i a)) + Re(q e^(-i a)) */
+		v += (p[0] + q[0]) * c - (p[1] - q[1]) * sn;
+	}
+	if (m % 2 == 0)
+		v += G[m] * cos(M_PI * t);
+	return v;
+}
+
+/* The prior draw at the data from the scaled spectrum C (before the
+ * inverse transform) into zd: per data row, the row's spectrum along x
+ * (sep: the rows' combination of the columns; 2-D: folded over y at
+ * the row's y), then the interpolant at each datum's x.  Cost O(nyd M
+ * + n mx). */
+static void
+off_data(const grf_sampler *s, const fftw_complex *C, double *G, double *zd)
+{
+	size_t r, i, c, k, mx = s->mx;
+	const double *Cd = (const double *)C;
+
+	for (r = 0; r < s->nyd; r++) {
+		if (s->sep) {
+			const double *cr = s->Crow + r * s->ncol;
+			memset(G, 0, 2 * s->crows * sizeof *G);
+			for (c = 0; c < s->ncol; c++) {
+				const double *col = Cd + 2 * c * s->crows;
+				double w = cr[c];
+				if (w == 0)
+					continue;
+				for (k = 0; k < 2 * s->crows; k++)
+					G[k] += w * col[k];
+			}
+		} else if (s->my == 1) {
+			G = (double *)Cd;  /* the 1-D half spectrum itself */
+		} else {
+			/* fold over y: w_ky psi_ky(ty), ky = 0 .. my/2 */
+			size_t my = s->my, mh = s->mh, ky;
+			double ty = fmod(s->rowy[r], (double)my), cy, sy;
+			memset(G, 0, 2 * mx * sizeof *G);
+			for (ky = 0; ky < mh; ky++) {
+				double wr, wi;
+				if (ky == 0) {
+					wr = 1;
+					wi = 0;
+				} else if (2 * ky == my) {
+					wr = cos(M_PI * ty);
+					wi = 0;
+				} else {
+					twiddle(ty, ky, my, &cy, &sy);
+					wr = 2 * cy;
+					wi = 2 * sy;
+				}
+				for (k = 0; k < mx; k++) {
+					const double *p = Cd + 2 * (k * mh + ky);
+					G[2 * k] += p[0] * wr - p[1] * wi;
+					G[2 * k + 1] += p[0] * wi + p[1] * wr;
+				}
+			}
+		}
+		for (i = 0; i < s->n; i++)
+			if (s->drow[i] == r)
+				zd[i] = s->sep || s->my == 1 ? line_eval(G, mx,
+				    s->tx[i]) : cline_eval(G, mx, s->tx[i]);
+	}
+}
+
+/* The extra noise columns of a sep plan with off-lattice data rows:
+ * column my + j, x-node ix, takes GRF_NOISE_ROWS + j mx + ix. */
+static void
+off_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index)
+{
+	size_t j;
+
+	for (j = 0; j < s->q; j++)
+		rng_normal_fill(seed, index, GRF_NOISE_ROWS + (uint64_t)j *
+		    s->mx, s->mx, R + (s->my + j) * s->ldr);
+}
+
+/* f += K_GD b at the grid nodes, exactly: for each datum the sum over
+ * the nodes within the kernel's reach (s->kreach, beyond which it is
+ * below s->ktol sigma2); tmp holds nx + ny doubles.  Cost O(n Lx Ly)
+ * (separable kernels: O(n (Lx + Ly)) exponentials). */
+static void
+krige_direct(const grf_sampler *s, const double *b, double *f, double *tmp)
+{
+	size_t i, ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
+	int sep = grf_kernel_separable(s->k.kind);
+	double *fx = tmp, *fy = tmp + s->g.nx;
+
+	for (i = 0; i < s->n; i++) {
+		const double *xi = s->xd + i * s->dim;
+		long a0, a1, b0 = 0, b1 = 0;
+		a0 = (long)ceil((xi[0] - s->kreach[0] - s->g.x0) / s->g.dx);
+		a1 = (long)floor((xi[0] + s->kreach[0] - s->g.x0) / s->g.dx);
+		if (a0 < 0)
+			a0 = 0;
+		if (a1 > (long)s->g.nx - 1)
+			a1 = (long)s->g.nx - 1;
+		if (s->dim == 2) {
+			b0 = (long)ceil((xi[1] - s->kreach[1] - s->g.y0) /
+			    s->g.dy);
+			b1 = (long)floor((xi[1] + s->kreach[1] - s->g.y0) /
+			    s->g.dy);
+			if (b0 < 0)
+				b0 = 0;
+			if (b1 > (long)ny - 1)
+				b1 = (long)ny - 1;
+		}
+		if (a0 > a1 || b0 > b1 || b[i] == 0)
+			continue;
+		if (sep) {
+			double w = s->k.sigma2 * b[i];
+			for (ix = (size_t)a0; ix <= (size_t)a1; ix++)
+				fx[ix] = w * grf_kernel_factor(&s->k, 0, s->g.x0 +
+				    (double)ix * s->g.dx - xi[0], NULL);
+			for (iy = (size_t)b0; iy <= (size_t)b1; iy++)
+				fy[iy] = s->dim == 2 ? grf_kernel_factor(&s->k, 1,
+				    s->g.y0 + (double)iy * s->g.dy - xi[1],
+				    NULL) : 1;
+			for (ix = (size_t)a0; ix <= (size_t)a1; ix++) {
+				double *row = f + ix * ny, v = fx[ix];
+				for (iy = (size_t)b0; iy <= (size_t)b1; iy++)
+					row[iy] += v * fy[iy];
+			}
+		} else {
+			double x[GRF_MAX_DIM];
+			for (ix = (size_t)a0; ix <= (size_t)a1; ix++) {
+				double *row = f + ix * ny;
+				x[0] = s->g.x0 + (double)ix * s->g.dx;
+				for (iy = (size_t)b0; iy <= (size_t)b1; iy++) {
+					if (s->dim == 2)
+						x[1] = s->g.y0 + (double)iy *
+						    s->g.dy;
+					row[iy] += b[i] * grf_kernel_eval(&s->k, x,
+					    xi, NULL);
+				}
+			}
+		}
+	}
+}
+
+/* The reach of krige_direct: the tolerance KRIG_TAIL_TOL, or smaller
+ * when the weights alpha are large, so that the mean's truncation
+ * ktol sigma2 sum |alpha| stays below GRF_COND_TOL sigma / 10; the
+ * distance per axis at which the kernel (the other axis at lag 0, an
+ * upper bound off it: the families decrease in each |u_d|) falls below
+ * it. */
+#define KRIG_TAIL_TOL 1e-30
+static void
+setup_reach(grf_sampler *s)
+{
+	double sa = 0, sig = sqrt(s->k.sigma2);
+	size_t i;
+	int d;
+
+	for (i = 0; i < s->n; i++)
+		sa += fabs(s->alpha[i]);
+	s->ktol = KRIG_TAIL_TOL;
+	if (sa * sig * s->ktol > GRF_COND_TOL / 10)
+		s->ktol = GRF_COND_TOL / 10 / (sa * sig);
+	if (s->ktol < 1e-300)
+		s->ktol = 1e-300;
+	for (d = 0; d < s->dim; d++) {
+		double h = d ? s->g.dy : s->g.dx;
+		size_t nG = d ? s->g.ny : s->g.nx, L;
+		/* the data may lie beyond the grid: any lag up to the span */
+		double span = (double)nG * h;
+		for (i = 0; i < s->n; i++) {
+			double o0 = d ? s->g.y0 : s->g.x0, u = s->xd[i * s->dim +
+			    d] - o0;
+			span = fmax(span, fmax(fabs(u), fabs(u - (double)(nG -
+			    1) * h)));
+		}
+		L = reach_at(&s->k, d, h, s->ktol, (size_t)(span / h)
+		    + 2);
+		s->kreach[d] = (double)(L + 1) * h;
+	}
+	s->mean_err = s->ktol * s->k.sigma2 * sa / sig;
 }
 
 /* Chooses the padding (growing it until the embedding is non-negative
@@ -694,13 +1378,18 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 
 	size_t Lx, Ly;
 
-	s->sep = grf_kernel_separable(s->k.kind) && s->dim == 2 &&
-	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY;
-	Lx = kernel_reach(s, 0, s->cnx);
-	Ly = s->dim == 2 ? kernel_reach(s, 1, s->cny) : 0;
+	s->sep = s->rows || (grf_kernel_separable(s->k.kind) && s->dim == 2 &&
+	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY);
+	/* an interpolated axis needs the reach even beyond the lattice */
+	Lx = kernel_reach(s, 0, s->interp[0] ? REACH_MAX : s->cnx);
+	Ly = s->dim == 2 ? kernel_reach(s, 1, s->interp[1] ? REACH_MAX :
+	    s->cny) : 0;
 	for (step = 0;; step++) {
-		mx = axis_len(s->cnx, Lx, grow[0]);
-		my = axis_len(s->cny, Ly, grow[1]);
+		/* an interpolated axis: the kernel negligible at the wrap */
+		mx = s->interp[0] ? axis_len_off(s->cnx, Lx, grow[0]) :
+		    axis_len(s->cnx, Lx, grow[0]);
+		my = s->interp[1] ? axis_len_off(s->cny, Ly, grow[1]) :
+		    axis_len(s->cny, Ly, grow[1]);
 		if (s->sep)
 			my = s->cny;
 		if (s->o.max_mem > 0 && fft_mem(s, mx, my) > s->o.max_mem) {
@@ -744,12 +1433,12 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 	if (s->sep) {
 		s->mh = 1;                /* spectrum: along x only */
 		s->crows = mx / 2 + 1;    /* r2c along x of each column */
-		s->ccols = my;
 		s->Mnorm = (double)mx;
 		s->ldr = 2 * s->crows;    /* the in-place r2c's padded column */
-		s->nR = s->ldr * my;
 		if ((rc = setup_cross(s, e)))
 			return rc;
+		s->ccols = s->ncol;       /* my, and the data's extra rows */
+		s->nR = s->ldr * s->ncol;
 	} else {
 		s->mh = my / 2 + 1;
 		s->crows = mx;
@@ -766,7 +1455,15 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 			*l = *l > 0 ? sqrt(*l) / s->Mnorm : 0;
 		}
 	s->mem = fft_mem(s, mx, my);
-	if (s->n) {
+	if (s->off) {
+		/* the interpolant's bound at the chosen circle */
+		double ex = s->interp[0] ? axis_bound(s, 0, mx, s->cnx - 1) : 0;
+		double ey = s->interp[1] ? axis_bound(s, 1, my, s->cny - 1) : 0;
+		s->bound = ex + ey + s->err_rows * (1 + ex);
+		setup_reach(s);
+		if (s->bound > GRF_COND_TOL)
+			return 2;
+	} else if (s->n) {
 		s->dnode = malloc(s->n * sizeof *s->dnode);
 		if (!s->dnode)
 			return oom(e);
@@ -791,9 +1488,9 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		/* column layout R[iy ldr + ix]: each x-line contiguous,
 		 * transformed in place */
 		int n0 = (int)mx;
-		s->fwd = fftw_plan_many_dft_r2c(1, &n0, (int)my, R, NULL, 1,
-		    (int)s->ldr, C, NULL, 1, (int)s->crows, FFTW_ESTIMATE);
-		s->bwd = fftw_plan_many_dft_c2r(1, &n0, (int)my, C, NULL, 1,
+		s->fwd = fftw_plan_many_dft_r2c(1, &n0, (int)s->ncol, R, NULL,
+		    1, (int)s->ldr, C, NULL, 1, (int)s->crows, FFTW_ESTIMATE);
+		s->bwd = fftw_plan_many_dft_c2r(1, &n0, (int)s->ncol, C, NULL, 1,
 		    (int)s->crows, R, NULL, 1, (int)s->ldr, FFTW_ESTIMATE);
 	} else if (my > 1) {
 		s->fwd = fftw_plan_dft_r2c_2d((int)mx, (int)my, R, C,
@@ -1002,8 +1699,16 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	const double *Z = w->R;
 
 	fft_noise(s, w->R, seed, index, w->T);
+	if (s->q)
+		off_noise(s, w->R, seed, index);
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
 	fft_scale(s, w->C, 1);
+	if (s->off) {  /* the draw at the data, from its spectrum */
+		off_data(s, w->C, w->G, w->zd);
+		for (i = 0; i < n; i++)
+			w->zd[i] += sn * rng_normal_at(seed, index,
+			    GRF_NOISE_DATA + i);
+	}
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
 	if (s->sep) {
 		/* the cross-track factor on the lattice rows: T = Sy R_lat^T,
@@ -1017,7 +1722,7 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	}
 	/* the unconditional draw at the data, before f (which may be T)
 	 * gets the mean */
-	for (i = 0; i < n; i++) {
+	for (i = 0; i < n && !s->off; i++) {
 		size_t q = s->dnode[i];
 		if (s->sep)    /* R index jy ldr + ix -> T index ix cny + jy */
 			q = q % s->ldr * s->my + q / s->ldr;
@@ -1038,6 +1743,10 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	    (lapack_int)n, w->zd, (lapack_int)n);
 	for (i = 0; i < n; i++)
 		w->zd[i] = s->alpha[i] - w->zd[i];
+	if (s->off) {
+		krige_direct(s, w->zd, w->f, w->kb);
+		return;
+	}
 	fft_kriging(s, w, w->zd);
 	fft_gather(s, w->R, s->sep, s->sep ? s->ldr : s->my, w->f);
 }
@@ -1177,6 +1886,8 @@ ws_free(ws *w)
 	if (w->f != w->T)
 		free(w->f);
 	free(w->T);
+	free(w->G);
+	free(w->kb);
 	free(w->zd);
 	free(w->w);
 	free(w->buf);
@@ -1211,6 +1922,10 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 			    NOISE_BLOCK) * s->my * sizeof *w->T);
 		if (fft_f_is_T(s))
 			w->f = w->T;
+		if (s->off && (!(w->G = malloc(2 * (s->mx + 1) * sizeof
+		    *w->G)) || !(w->kb = malloc((s->g.nx + s->g.ny) * sizeof
+		    *w->kb))))
+			goto fail;
 	}
 	if (!w->f && !(w->f = malloc(s->nf * sizeof *w->f)))
 		goto fail;
@@ -1384,8 +2099,16 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			goto fail;
 		}
 	}
-	if (stationary)
-		on_lattice = !lattice(s, di, dj, why, sizeof why);
+	if (stationary && lattice(s, di, dj, why, sizeof why)) {
+		/* off the lattice: the draw's interpolant at the data */
+		char w2[256];
+		if ((rc = lattice_off(s, w2, sizeof w2, e)) < 0)
+			goto fail;
+		if (rc == 1) {
+			on_lattice = 0;
+			snprintf(why, sizeof why, "%s", w2);
+		}
+	}
 
 	switch (o->method) {
 	case GRF_METHOD_DENSE:
@@ -1407,7 +2130,12 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		}
 		s->method = GRF_METHOD_FFT;
 		rc = setup_fft(s, di, dj, e);
-		if (rc == 1)
+		if (rc == 2)
+			rc = rq_err_set(e, RQ_EARG, "fft: the data are off the "
+			    "lattice and the draw's interpolant there leaves a "
+			    "covariance error of up to %.2g sigma2, above the goal "
+			    "of %g; use dense or stream", s->bound, GRF_COND_TOL);
+		else if (rc == 1)
 			rc = rq_err_set(e, RQ_ECOMPUTE, "fft: the circulant "
 			    "embedding of the %s kernel is not non-negative "
 			    "definite even padded to %zu x %zu (smallest "
@@ -1416,6 +2144,12 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    kname, s->mx, s->my, s->lam_min, s->clipped,
 			    s->mem_bound ? "; the padding was limited by "
 			    "--max-mem" : "");
+		else if (rc == RQ_OK && s->off)
+			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
+			    "data off the lattice (the draw's interpolant, error "
+			    "bound %.2g sigma2), lattice refined %s, circulant "
+			    "embedding %zu x %zu%s", s->bound, s->rstr, s->mx,
+			    s->my, s->clipped > 0 ? ", clipped" : "");
 		else if (rc == RQ_OK && s->rx == 1 && s->ry == 1)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
 			    "circulant embedding %zu x %zu%s", s->mx, s->my,
@@ -1448,8 +2182,13 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		s->method = GRF_METHOD_FFT;
 		rc = setup_fft(s, di, dj, e);
 		if (rc == RQ_OK) {
-			char on[96] = "";
-			if (s->rx > 1 || s->ry > 1)
+			char on[160] = "";
+			if (s->off)
+				snprintf(on, sizeof on, " with the data off the "
+				    "lattice (the draw's interpolant, error bound "
+				    "%.2g sigma2; lattice refined %s)", s->bound,
+				    s->rstr);
+			else if (s->rx > 1 || s->ry > 1)
 				snprintf(on, sizeof on, " with the data on the "
 				    "lattice refined %s", s->rstr);
 			else if (s->n)
@@ -1459,15 +2198,24 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    "%s kernel%s, circulant embedding %zu x %zu "
 			    "non-negative definite%s", kname, on, s->mx, s->my,
 			    s->clipped > 0 ? " after clipping (--approx)" : "");
-		} else if (rc == 1) {
-			snprintf(why, sizeof why, "dense: the circulant embedding "
-			    "of the %s kernel is indefinite even padded to %zu x "
-			    "%zu (clipping would drop %.3g of the eigenvalue "
-			    "mass)", kname, s->mx, s->my, s->clipped);
+		} else if (rc == 1 || rc == 2) {
+			if (rc == 2)
+				snprintf(why, sizeof why, "dense: the data are "
+				    "off the lattice and fft's interpolant there "
+				    "leaves a covariance error of up to %.2g "
+				    "sigma2, above the goal of %g", s->bound,
+				    GRF_COND_TOL);
+			else
+				snprintf(why, sizeof why, "dense: the circulant "
+				    "embedding of the %s kernel is indefinite even "
+				    "padded to %zu x %zu (clipping would drop %.3g "
+				    "of the eigenvalue mass)", kname, s->mx, s->my,
+				    s->clipped);
 			fftw_free(s->sq);
 			s->sq = NULL;
+			int embed = rc == 1;
 			rc = plan_dense(s, why, e);
-			if (rc == RQ_EARG)
+			if (rc == RQ_EARG && embed)
 				rq_err_prefix(e, "(--approx accepts the clipped "
 				    "embedding) ");
 			if (rc == RQ_OK)
@@ -1501,6 +2249,11 @@ grf_sampler_free(grf_sampler *s)
 	free(s->Sy);
 	free(s->ky);
 	free(s->dnode);
+	free(s->tx);
+	free(s->ty);
+	free(s->drow);
+	free(s->rowy);
+	free(s->Crow);
 	if (s->fwd)
 		fftw_destroy_plan(s->fwd);
 	if (s->bwd)
@@ -1550,6 +2303,10 @@ grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e)
 		if (s->clipped > 0 && (rc = kv_setf(meta, e,
 		    "embedding_clipped_mass", "%.6g", s->clipped)))
 			return rc;
+		if (s->off && (rc = kv_setf(meta, e, "conditioning_error_bound",
+		    "covariance %.2g sigma2, mean %.2g sigma (data off the "
+		    "lattice: the draw's interpolant)", s->bound, s->mean_err)))
+			return rc;
 	} else if (s->jitter_p > 0 && (rc = kv_setf(meta, e, "jitter",
 	    "%.3g", s->jitter_p)))
 		return rc;
@@ -1582,8 +2339,13 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 				free(f);
 				return rc;
 			}
-			fft_kriging(s, w, s->alpha);
-			fft_gather(s, w->R, s->sep, s->sep ? s->ldr : s->my, f);
+			if (s->off)
+				krige_direct(s, s->alpha, f, w->kb);
+			else {
+				fft_kriging(s, w, s->alpha);
+				fft_gather(s, w->R, s->sep, s->sep ? s->ldr :
+				    s->my, f);
+			}
 			ws_free(w);
 		}
 	}

@@ -40,6 +40,30 @@
  *           An axis of n nodes is embedded in n + L nodes instead of
  *           2 (n - 1) when the kernel's reach L (below 1e-16 sigma2
  *           beyond it) makes that shorter: a long road costs half.
+ *           Data anywhere else (off the lattice, scattered, outside the
+ *           region): the prior draw at a datum is the circulant draw's
+ *           own trigonometric interpolant there, evaluated from its
+ *           spectrum (per distinct data row, the row's spectrum along x,
+ *           then O(mx) per datum), so the grid values stay the on-lattice
+ *           draw's.  Its covariance is the kernel's at lattice lags and
+ *           elsewhere differs by at most 3 T(W) + 4 S, T the kernel's
+ *           spectral mass beyond W = (1/2 - 1/m)/h (closed form for se
+ *           and the Matern family, per axis), S the kernel's sum beyond
+ *           the circle's wrap-around; an interpolated axis is refined by
+ *           the smallest factor (<= GRF_OFF_REFINE_MAX) that brings the
+ *           bound to GRF_COND_TOL sigma2 (the grid every r-th node, as
+ *           above) and its circle is at least twice the kernel's reach.
+ *           A separable kernel carries the data's lateral positions as
+ *           extra rows of its cross-track factor instead (B = K_qy Ky^-1/2
+ *           on fresh noise for the rest, (K_qq - B B^T)^1/2): exact in y.
+ *           The kriging correction K_GD b (and the mean K_GD alpha) is
+ *           then summed directly over each datum's reach (where the
+ *           kernel exceeds a tolerance set so that the mean's truncation
+ *           is below GRF_COND_TOL / 10 sigma).  Both bounds go into the
+ *           frame's conditioning_error_bound.  Where no refinement meets
+ *           the goal (ou, 2-D matern32), fft refuses naming the bound and
+ *           auto takes stream or dense.  On-lattice data take the
+ *           lattice route above, unchanged.
  *   stream  kernels Markov along x (ou in 1-D and 2-D, matern12/32/52 on
  *           profiles): slice by slice by their state-space recursions,
  *           conditioned by kriging (lib/grf_stream.h); memory a few
@@ -55,7 +79,8 @@
  * GRF_NOISE_NUGGET + node, and node (a, b) of the grid's box on a
  * refined lattice (a <= (nx - 1) rx, b <= (ny - 1) ry; grid node (ix,
  * iy) is (ix rx, iy ry)) that is not a grid node GRF_NOISE_REFINE + a
- * ((ny - 1) ry + 1) + b.  So an SE and an OU ensemble of one seed share
+ * ((ny - 1) ry + 1) + b, and the extra cross-track row j of data off
+ * the lattice at x-node ix GRF_NOISE_ROWS + j mx + ix.  So an SE and an OU ensemble of one seed share
  * their noise run by run, and a realization depends only on (seed,
  * index).
  */
@@ -75,6 +100,14 @@
 #define GRF_NOISE_DATA ((uint64_t)2 << 48)           /* + data point */
 #define GRF_NOISE_NUGGET ((uint64_t)3 << 48)         /* + grid node */
 #define GRF_NOISE_REFINE ((uint64_t)4 << 48)         /* + refined node */
+#define GRF_NOISE_ROWS ((uint64_t)5 << 48)           /* + row mx + ix */
+
+/* fft with data off the lattice: the bound on the error of the draw's
+ * prior covariance at the data (|cov - k| / sigma2) and of the mean
+ * (/ sigma) that the plan must meet, and the largest refinement of an
+ * axis it may use to meet it. */
+#define GRF_COND_TOL 1e-10
+#define GRF_OFF_REFINE_MAX 1024
 
 /* fft: the largest refinement of the grid lattice along an axis that
  * brings the data onto the computational lattice (a refined lattice of
@@ -118,9 +151,9 @@ typedef struct grf_sampler grf_sampler;
 /* Plans sampling model m (which must outlive the sampler) on grid g:
  * picks the method (auto: stream for kernels Markov along x; else fft
  * for stationary kernels when the data lie on the grid lattice, or on
- * it refined up to GRF_REFINE_MAX times along each axis, and the
- * embedding is non-negative definite; else dense within
- * GRF_DENSE_MAX_NODES), estimates its memory and refuses
+ * it refined up to GRF_REFINE_MAX times along each axis, or off it
+ * within the error goal GRF_COND_TOL, and the embedding is non-negative
+ * definite; else dense within GRF_DENSE_MAX_NODES), estimates its memory and refuses
  * (RQ_ENOMEM, with the estimate) what exceeds o->max_mem, factors K_DD
  * once, and builds the method's factor or spectrum.  RQ_EARG for a
  * method that does not apply (with the reason), RQ_ECOMPUTE when a
@@ -136,8 +169,10 @@ const char *grf_sampler_reason(const grf_sampler *s);
  * the sampler plus one workspace). */
 double grf_sampler_mem(const grf_sampler *s);
 /* Adds the plan's provenance to meta: method, method_reason, and for fft
- * the embedding size, the lattice refinement (when not 1) and any
- * clipped eigenvalue mass, for dense the jitter. */
+ * the embedding size, the lattice refinement (when not 1), any clipped
+ * eigenvalue mass and, with data off the lattice,
+ * conditioning_error_bound ("covariance E sigma2, mean F sigma ..."),
+ * for dense the jitter. */
 int grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e);
 
 /* Posterior mean of z (prior: m) at every grid node, nx ny doubles in

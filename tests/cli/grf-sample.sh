@@ -87,8 +87,19 @@ $S -m half.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > hmd.csv
 check "refined: --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, hmf.csv hmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
 check "data every 10 cm, grid at 4 cm: fft refined 2 x 1" sh -c "$S -v -m se.grf -R 0/2/-0.3/0.3 -I 0.04/0.05 -o /dev/null 2>&1 | grep -q 'with the data on the lattice refined 2 x 1,'"
 sed -e 's/^0.2,0,0.61/0.2058823529411765,0,0.61/' se.grf > scat.grf   # 0.2 + dx/17
-check "a datum at 1/17 of a cell: auto is dense, saying the refinement limit" sh -c "$S -v -m scat.grf $H -o /dev/null 2>&1 | grep -q 'method dense (dense: datum 1 (x = 0.2058823529) is not on the grid lattice x0 + i dx, nor on it refined up to 16 times, so fft cannot condition on it)'"
-expect 2 'nor on it refined up to 16 times; conditioning needs the data on the lattice' "... and --method fft: exit 2 with the reason" $S -m scat.grf $H --method fft
+check "a datum at 1/17 of a cell: auto is fft off the lattice, with its error bound" sh -c "$S -v -m scat.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary se kernel with the data off the lattice (the draw.s interpolant, error bound'"
+check "... and the frame records conditioning_error_bound" sh -c "$S -m scat.grf $H | $R -f xyz | grep -q '^# conditioning_error_bound = covariance .* sigma2, mean .* sigma'"
+$S -m scat.grf $H --mean | $R -f xyz | grep -v '^#' > smf.csv
+$S -m scat.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > smd.csv
+check "... its --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, smf.csv smd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+$S -m scat.grf $H -n 4 -s 6 -o s4.rgrd
+: > s1.rgrd
+for i in 0 1 2 3; do $S -m scat.grf $H -n 1 --index $i -s 6 >> s1.rgrd; done
+$S -m scat.grf $H -n 4 -s 6 -j 2 -o sj.rgrd
+check "off the lattice: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s s4.rgrd s1.rgrd && cmp -s s4.rgrd sj.rgrd"
+sed -e 's/kernel = se/kernel = ou/' scat.grf > scatou.grf
+expect 2 'aliasing error of .* sigma2 even on the lattice refined 1024 times, above the goal of 1e-10 sigma2' "ou off the lattice, --method fft: exit 2 naming the bound" $S -m scatou.grf $H --method fft
+check "ou off the lattice: auto is stream" sh -c "$S -v -m scatou.grf $H -o /dev/null 2>&1 | grep -q 'method stream'"
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
 

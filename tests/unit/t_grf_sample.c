@@ -18,6 +18,12 @@
  *     mean against the dense reference, the MC moments, the output
  *     grid's noise unchanged, determinism; data beyond the refinement
  *     limit (dense under auto, fft refused);
+ *   - data anywhere (issue 13): off the lattice, scattered, outside the
+ *     region, for se (the cross-track rows and the 1-D interpolant),
+ *     matern52 (2-D and 1-D), matern32 (1-D) on fft and ou, matern32,
+ *     matern52 on stream: mean and std = the dense reference to 1e-8,
+ *     1e4-draw moments, determinism, the frame's error bound <= 1e-10;
+ *     data beyond the refinement limit now fft (it was dense);
  *   - the embedding's failure and --approx, nonstationary kernels, the
  *     memory refusal.
  */
@@ -35,6 +41,9 @@
 
 /* Relative agreement of means with the references. */
 #define MEAN_RTOL 1e-8
+/* ... and of the standard deviations (the reference's dposv and the
+ * sampler's Cholesky differ by round-off of the conditioning). */
+#define STD_RTOL 1e-8
 /* Monte Carlo: draws, and the bound on each entry's |z| (error over its
  * standard error).  With at most ~600 entries per test, P(max |z| > 5)
  * < 600 * 5.7e-7 = 3.4e-4 per test for a correct sampler. */
@@ -249,7 +258,7 @@ test_mean_reference(const char *what, grf_model *m, const grf_grid *g,
 	}
 	OK(max_rel(mu, rmN, N) < MEAN_RTOL, "%s: posterior mean = dense "
 	    "reference, max rel. error %.2e", what, max_rel(mu, rmN, N));
-	OK(max_rel(sd, rsN, N) < 1e-6, "%s: posterior std = reference, max "
+	OK(max_rel(sd, rsN, N) < STD_RTOL, "%s: posterior std = reference, max "
 	    "rel. error %.2e", what, max_rel(sd, rsN, N));
 	grf_sampler_free(s);
 	free(mu);
@@ -839,10 +848,11 @@ test_refined_determinism(void)
 	}
 }
 
-/* Data beyond the refinement limit: auto falls back to dense with the
- * reason, fft refuses naming the limit; data needing two refinements
- * with no common one up to the limit (1/3 and 1/7: 21); the memory
- * estimate counts the refined lattice. */
+/* Data beyond the refinement limit: fft (auto and asked for) conditions
+ * on them off the lattice (the draw's interpolant, issue 13; before it
+ * auto fell back to dense and fft refused); data needing two
+ * refinements with no common one up to the limit (1/3 and 1/7: 21)
+ * likewise; the memory estimate counts the refined lattice. */
 static void
 test_refined_limit(void)
 {
@@ -853,30 +863,31 @@ test_refined_limit(void)
 	grf_sampler *s;
 	rq_err e;
 	int rc;
-	char lim[32];
 
-	snprintf(lim, sizeof lim, "refined up to %d times", GRF_REFINE_MAX);
 	model_se2(&m, GRF_SE, &g);
 	m.data.x[2 * 3] += 0.25 / (GRF_REFINE_MAX + 1);
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
-	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
-	    strstr(grf_sampler_reason(s), "datum 4") &&
-	    strstr(grf_sampler_reason(s), lim), "a datum at 1/%d of a cell: "
-	    "auto is dense (%s)", GRF_REFINE_MAX + 1, rc ? e.msg :
-	    grf_sampler_reason(s));
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_FFT &&
+	    strstr(grf_sampler_reason(s), "off the lattice"), "a datum at 1/%d "
+	    "of a cell: auto is fft off the lattice (%s)", GRF_REFINE_MAX + 1,
+	    rc ? e.msg : grf_sampler_reason(s));
 	if (rc == RQ_OK)
 		grf_sampler_free(s);
 	o.method = GRF_METHOD_FFT;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
-	OK(rc == RQ_EARG && strstr(e.msg, lim), "... and --method fft is "
-	    "refused: %s", e.msg);
+	OK(rc == RQ_OK, "... and so is --method fft (%s)", rc ? e.msg :
+	    grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
 	m.data.x[2 * 3] = 0.25 * 3 + 0.25 / 3;
 	m.data.x[2 * 5 + 1] = -0.5 + 0.25 * 3 / 7;
 	m.data.x[2 * 4 + 1] = -0.5 + 0.25 / 3;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
-	OK(rc == RQ_EARG && strstr(e.msg, "no common one") && strstr(e.msg,
-	    "datum 6 by 7"), "y at 1/3 and 3/7 of a cell: fft is refused: %s",
-	    e.msg);
+	OK(rc == RQ_OK && strstr(grf_sampler_reason(s), "off the lattice"),
+	    "y at 1/3 and 3/7 of a cell: fft off the lattice (%s)", rc ? e.msg
+	    : grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
 	m.data.x[2 * 5 + 1] = -0.5 + 0.25 * 3 / 5;  /* 1/3 and 3/5: 15 */
 	o.method = GRF_METHOD_AUTO;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
@@ -898,6 +909,160 @@ test_refined_limit(void)
 			grf_sampler_free(s);
 	}
 	grf_model_free(&m);
+}
+
+
+/* ---- data anywhere (issue 13) ---- */
+
+/* n scattered data (rng_uniform-free: an irrational rotation, so that no
+ * two share a lattice) over [-0.3, 2.1] x [-0.7, 0.5] around the 0.25 grid
+ * of model_se2 (x 0 .. 1.75 or 1.0, y -0.5 .. 0.25): off the lattice,
+ * some outside the region; or, with rows, on the paper's layout in
+ * miniature: 3 rows at y = -0.5 + 0.3048 j (off the y lattice but the
+ * first), x at 0.19 steps (off the x lattice). */
+static void
+model_off2(grf_model *m, grf_kind kind, grf_grid *g, int rows)
+{
+	static const double ell[2] = { 0.6, 0.45 };
+	double x[2 * 12], y[12];
+	size_t n = 0, i;
+
+	model_init(m, kind, 2, 0.8, ell, 0.01);
+	m->mean = GRF_MEAN_CONST;
+	m->nbeta = 1;
+	m->beta[0] = 0.3;
+	for (i = 0; i < 12; i++) {
+		if (rows) {
+			if (i >= 9)
+				break;
+			x[2 * n] = -0.2 + 0.19 * (double)(i / 3) * 3 +
+			    0.19 * (double)(i % 3);
+			x[2 * n + 1] = -0.5 + 0.3048 * (double)(i % 3);
+		} else {
+			x[2 * n] = -0.3 + 2.4 * fmod(0.6180339887 * (double)(i +
+			    1), 1.0);
+			x[2 * n + 1] = -0.7 + 1.2 * fmod(0.4142135624 * (double)
+			    (i + 1), 1.0);
+		}
+		y[n] = 0.3 + 0.5 * sin(1.7 * (double)i) + 0.1 * x[2 * n];
+		n++;
+	}
+	model_data(m, n, x, y);
+	g->x0 = 0;
+	g->y0 = -0.5;
+	g->dx = 0.25;
+	g->dy = 0.25;
+	g->nx = 5;
+	g->ny = 4;
+}
+
+/* A profile with 7 data at 0.137 m steps from x = -0.31 (off its 0.2
+ * lattice, one before the grid and one beyond it). */
+static void
+model_off1(grf_model *m, grf_kind kind, grf_grid *g)
+{
+	static const double ell[1] = { 0.7 };
+	double x[7], y[7];
+	int i;
+
+	model_init(m, kind, 1, 1.3, ell, 0.02);
+	m->mean = GRF_MEAN_LINEAR;
+	m->nbeta = 2;
+	m->beta[0] = -0.1;
+	m->beta[1] = 0.05;
+	for (i = 0; i < 7; i++) {
+		x[i] = -0.31 + 0.617 * i;
+		y[i] = cos(2.1 * x[i]) - 0.1 + 0.05 * x[i];
+	}
+	model_data(m, 7, x, y);
+	g->x0 = 0;
+	g->y0 = 0;
+	g->dx = 0.2;
+	g->dy = 1;
+	g->nx = 20;
+	g->ny = 1;
+}
+
+/* The frame's conditioning_error_bound is there and within the goal. */
+static void
+check_bound(const grf_sampler *s, const char *what)
+{
+	kv_list meta = { 0 };
+	rq_err e;
+	const char *b;
+	double cb = 1, mb = 1;
+
+	grf_sampler_meta(s, &meta, &e);
+	b = kv_get(&meta, "conditioning_error_bound");
+	OK(b && sscanf(b, "covariance %lg sigma2, mean %lg", &cb, &mb) == 2 &&
+	    cb <= GRF_COND_TOL && mb <= GRF_COND_TOL, "%s: "
+	    "conditioning_error_bound = %s", what, b ? b : "(none)");
+	kv_free(&meta);
+}
+
+static void
+test_offlattice(void)
+{
+	/* ell: the model's length-scales times this; mc: 2 the 1e4-draw
+	 * check and the determinism, 1 the determinism alone, 0 neither
+	 * (fft's interpolant meets the 1e-10 goal for matern52 at ~100
+	 * lattice cells per length-scale, with the circle at least twice
+	 * its 20-length-scale reach: a 16 M-node 2-D embedding whatever
+	 * the grid; 1-D matern32 takes a 300-fold refinement) */
+	static const struct { const char *what; grf_kind kind; int layout;
+		grf_method meth; double ell; int mc; } c[] = {
+		{ "2-D se, the paper's rows in miniature", GRF_SE, 1,
+		    GRF_METHOD_FFT, 1, 2 },
+		{ "2-D se, scattered and outside", GRF_SE, 0, GRF_METHOD_FFT,
+		    1, 2 },
+		{ "2-D matern52, scattered and outside", GRF_M52, 0,
+		    GRF_METHOD_FFT, 4, 0 },
+		{ "1-D matern52, off and outside", GRF_M52, 2, GRF_METHOD_FFT,
+		    1, 2 },
+		{ "1-D matern32, off and outside", GRF_M32, 2, GRF_METHOD_FFT,
+		    1, 1 },
+		{ "1-D se, off and outside", GRF_SE, 2, GRF_METHOD_FFT, 1, 2 },
+		{ "2-D ou, scattered and outside", GRF_OU, 0,
+		    GRF_METHOD_STREAM, 1, 2 },
+		{ "2-D ou, the paper's rows in miniature", GRF_OU, 1,
+		    GRF_METHOD_STREAM, 1, 2 },
+		{ "1-D matern32, off and outside", GRF_M32, 2,
+		    GRF_METHOD_STREAM, 1, 2 },
+		{ "1-D matern52, off and outside", GRF_M52, 2,
+		    GRF_METHOD_STREAM, 1, 2 },
+		{ "1-D ou, off and outside", GRF_OU, 2, GRF_METHOD_STREAM, 1,
+		    2 },
+	};
+	size_t k;
+	int d;
+
+	for (k = 0; k < sizeof c / sizeof c[0]; k++) {
+		grf_model m;
+		grf_grid g;
+		grf_sampler *s;
+		char what[128];
+
+		if (c[k].layout == 2)
+			model_off1(&m, c[k].kind, &g);
+		else
+			model_off2(&m, c[k].kind, &g, c[k].layout);
+		for (d = 0; d < m.dim; d++)
+			m.par[1 + d] *= c[k].ell;
+		snprintf(what, sizeof what, "%s %s", grf_method_name(c[k].meth),
+		    c[k].what);
+		if (new_sampler(&s, &m, &g, c[k].meth, 0, 1) == RQ_OK) {
+			if (c[k].meth == GRF_METHOD_FFT)
+				check_bound(s, what);
+			if (c[k].mc)
+				check_splits(s, &g, what);
+			grf_sampler_free(s);
+		} else
+			OK(0, "%s: set-up", what);
+		test_mean_reference(what, &m, &g, c[k].meth);
+		if (c[k].mc > 1)
+			test_mc(what, &m, &g, c[k].meth, 0);
+		grf_model_free(&m);
+	}
 }
 
 int
@@ -973,6 +1138,7 @@ main(void)
 	    &g, GRF_METHOD_STREAM, 0);
 	grf_model_free(&m);
 
+	test_offlattice();
 	test_truncated();
 	test_refined();
 	test_refined_crn();
