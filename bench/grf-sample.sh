@@ -13,6 +13,14 @@
 # Then the issue's goals on the 1-mile x 4 m road at 2 cm x 5 cm (6.5 M
 # points): conditional draw time (fft se, stream ou) and stream's peak
 # RSS (/usr/bin/time -v).
+# Then issue 13, data off the grid lattice: the paper's layout (180 x 3
+# points at 0.0762 m x 1.2192 m, 13.7 m long) under the mile at 2 cm x
+# 5 cm (fft se, stream ou), under a 35 m x 3.2 m road at 2 cm x 5 cm,
+# and under 32 M nodes at 1 cm x 2 cm (stream ou); 400 scattered points
+# under 20 m x 3 m at 5 cm (--mean, --std, one draw; scikit-learn's
+# predict and the R peers beside it).  CPU seconds are user + system
+# from rusage (/usr/bin/time): the machine may be shared.
+# GRF_SAMPLE_PARTS (default "ns mile off") picks the parts.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
@@ -62,10 +70,13 @@ peer() { # label N command... (prints the peer's seconds for one draw)
 	esac
 }
 
+PARTS=${GRF_SAMPLE_PARTS:-ns mile off}
+part() { case " $PARTS " in *" $1 "*) return 0 ;; esac; return 1; }
 model se > se.grf
 model ou > ou.grf
-echo "== points per second vs N (4 realizations; peers 1)"
-printf '%-26s %9s %8s %8s %10s %10s %7s\n' method N wall_s cpu_s pts/s pts/s/cpu rss_MB
+part ns || NS=
+[ -z "$NS" ] || echo "== points per second vs N (4 realizations; peers 1)"
+[ -z "$NS" ] || printf '%-26s %9s %8s %8s %10s %10s %7s\n' method N wall_s cpu_s pts/s pts/s/cpu rss_MB
 for N in $NS; do
 	nx=$(( (N + NY / 2) / NY )); [ $nx -ge 2 ] || nx=2
 	X=$(awk -v n=$nx -v d=$DX 'BEGIN { printf "%.2f", (n - 1) * d }')
@@ -102,6 +113,7 @@ for N in $NS; do
 	fi
 done
 
+if part mile; then
 echo "== the 1-mile x 4 m road at 2 cm x 5 cm, conditional, one realization"
 nx=80468
 data $nx > road.csv
@@ -117,3 +129,42 @@ for m in "fft road_se.grf" "stream road_ou.grf"; do
 	    "$(awk '/Maximum resident set size/ { printf "%.0f", $NF / 1024 }' tv.txt)"
 	grep 'grf-sample:' tv.txt | sed 's/^/    /'
 done
+fi
+
+part off || exit 0
+# one run: label, then grf-sample's arguments; wall, CPU (user + sys),
+# peak RSS and grf-sample's own -v lines
+one() {
+	lab=$1; shift
+	if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" -v "$@" 2> err.txt; then
+		read -r w u s m < t.txt
+		awk -v l="$lab" -v w=$w -v u=$u -v s=$s -v m=$m 'BEGIN { printf "%-34s %7.2f %7.2f %7.0f\n", l, w, u + s, m / 1024 }'
+		grep 'method' err.txt | sed 's/.*method \([a-z]*\) (\(.*\)); set-up \(.*\)/    \1: \2; set-up \3/' | cut -c 1-220
+	else
+		printf '%-34s failed: %s\n' "$lab" "$(head -c 200 err.txt)"
+	fi
+}
+echo "== issue 13: data off the grid lattice (wall s, CPU s = user + sys, peak RSS MB)"
+awk 'BEGIN { print "x,y,z"; for (j = 0; j < 3; j++) for (i = 0; i < 180; i++) { x = 0.3 + i * 0.0762; y = 0.8 + j * 1.2192
+	printf "%.4f,%.4f,%.6f\n", x, y, 2.1 + 0.02 * sin(3 * x + j) } }' > paper.csv
+awk 'BEGIN { print "x,y,z"; s = 12345; for (i = 0; i < 400; i++) { s = (s * 1103515245 + 12345) % 2147483648; x = 20 * s / 2147483648
+	s = (s * 1103515245 + 12345) % 2147483648; y = 3 * s / 2147483648; printf "%.5f,%.5f,%.6f\n", x, y, 2.1 + 0.02 * sin(3 * x + y) } }' > scat.csv
+model se paper.csv > pse.grf
+model ou paper.csv > pou.grf
+model se scat.csv > sse.grf
+printf '%-34s %7s %7s %7s\n' case wall_s cpu_s rss_MB
+one "mile 2x5 cm, paper layout, fft se" -m pse.grf -R 0/1609.344/0/4 -I 0.02/0.05 --method fft -o road.rgrd
+one "mile 2x5 cm, paper layout, stream ou" -m pou.grf -R 0/1609.344/0/4 -I 0.02/0.05 --method stream -o road.rgrd
+one "mile 1x2 cm (32 M), stream ou" -m pou.grf -R 0/1609.344/0/4 -I 0.01/0.02 --method stream -o road.rgrd
+one "35x3.2 m 2x5 cm, paper, fft se" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05 -o road.rgrd
+one "35x3.2 m 2x5 cm, paper, --mean --std" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05 --mean --std -o road.rgrd
+one "400 scattered 20x3 m 5 cm, --mean" -m sse.grf -R 0/20/0/3 -I 0.05 --mean -o road.rgrd
+one "400 scattered 20x3 m 5 cm, --std" -m sse.grf -R 0/20/0/3 -I 0.05 --std -o road.rgrd
+one "400 scattered 20x3 m 5 cm, 1 draw" -m sse.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
+echo "peers on the 400 scattered points (20 x 3 m at 5 cm, 24461 nodes; wall, CPU s)"
+if [ $have_sk = 1 ]; then
+	peer "sklearn predict mean+std" 24461 $PY "$top/bench/peer_sklearn_sample.py" 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG predict
+	awk -v n=24461 'BEGIN { printf "%-26s %9d not run: the covariance alone is %.1f GiB\n", "sklearn sample_y", n, 8 * n * n / 2^30 }'
+fi
+[ $have_rf = 0 ] || peer "RandomFields conditional" 24461 Rscript "$top/bench/peer_r_sample.R" rf 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG
+[ $have_gs = 0 ] || peer "gstat krigeSimCE cond." 24461 Rscript "$top/bench/peer_r_sample.R" gstat 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG

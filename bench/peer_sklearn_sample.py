@@ -1,14 +1,16 @@
 #!/usr/bin/python3
 """scikit-learn's sample_y on a road grid, the peer of bench/grf-sample.sh.
 
-    peer_sklearn_sample.py NX NY DX DY SIGMA2 ELLX ELLY [DATA.csv NUGGET]
+    peer_sklearn_sample.py NX NY DX DY SIGMA2 ELLX ELLY [DATA.csv NUGGET [predict]]
 
 Draws one realization of the SE field (ConstantKernel * RBF, the
 hyper-parameters fixed) on the NX x NY grid: the prior (an unfitted
 GaussianProcessRegressor) or, with DATA.csv (x,y,z rows) and NUGGET, the
 posterior (fit with optimizer=None, then sample_y).  Prints
 `seconds WALL CPU` or `failed REASON` (sample_y forms the dense N x N
-covariance and factors it: 8 N^2 bytes)."""
+covariance and factors it: 8 N^2 bytes).  With `predict`, the posterior
+mean and standard deviation instead (predict(return_std=True): O(N n)
+memory, the data anywhere)."""
 import sys
 import time
 
@@ -31,7 +33,10 @@ try:
         gp.fit(D[:, :2], D[:, 2])
     else:
         gp = GaussianProcessRegressor(k, optimizer=None)
-    z = gp.sample_y(G, 1, random_state=1)
+    if len(sys.argv) > 10 and sys.argv[10] == 'predict':
+        mu, sd = gp.predict(G, return_std=True)
+    else:
+        z = gp.sample_y(G, 1, random_state=1)
     print('seconds %.3f %.3f' % (time.time() - t0, time.process_time() - c0))
 except (MemoryError, ValueError, np.linalg.LinAlgError) as err:
     print('failed %s: %s' % (type(err).__name__, str(err)[:120]))

@@ -920,9 +920,10 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 			snprintf(msg, msglen, "the data's %s are off the grid "
 			    "lattice, and the circulant draw's interpolant "
 			    "along %s leaves an aliasing error of %.2g sigma2 "
-			    "even on the lattice refined %d times, above the "
-			    "goal of %g sigma2", d ? "y" : "x", d ? "y" : "x",
-			    eb, GRF_OFF_REFINE_MAX, GRF_COND_TOL);
+			    "even on the lattice refined %d times, above its "
+			    "share %.2g of the goal of %g sigma2", d ? "y" : "x",
+			    d ? "y" : "x", eb, GRF_OFF_REFINE_MAX,
+			    GRF_COND_TOL / 4, GRF_COND_TOL);
 			return 1;
 		}
 	}
@@ -2123,9 +2124,8 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			break;
 		}
 		if (!on_lattice) {
-			rc = rq_err_set(e, RQ_EARG, "fft: %s; conditioning needs "
-			    "the data on the lattice (choose -R/-I so that they "
-			    "are, or use dense)", why);
+			rc = rq_err_set(e, RQ_EARG, "fft: %s; use %s", why,
+			    markov ? "stream or dense" : "dense");
 			break;
 		}
 		s->method = GRF_METHOD_FFT;
@@ -2198,8 +2198,13 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    "%s kernel%s, circulant embedding %zu x %zu "
 			    "non-negative definite%s", kname, on, s->mx, s->my,
 			    s->clipped > 0 ? " after clipping (--approx)" : "");
-		} else if (rc == 1 || rc == 2) {
-			if (rc == 2)
+		} else if (rc == 1 || rc == 2 || (rc == RQ_ENOMEM && s->off)) {
+			if (rc == RQ_ENOMEM)
+				snprintf(why, sizeof why, "dense: the data are "
+				    "off the lattice and fft's lattice refined %s "
+				    "for its error bound needs about %.0f MiB, more "
+				    "than --max-mem", s->rstr, s->mem / MIB);
+			else if (rc == 2)
 				snprintf(why, sizeof why, "dense: the data are "
 				    "off the lattice and fft's interpolant there "
 				    "leaves a covariance error of up to %.2g "

@@ -1065,6 +1065,67 @@ test_offlattice(void)
 	}
 }
 
+/* Where the interpolant cannot meet the goal: ou (spectral tail ~ h)
+ * with fft asked for is refused naming the bound, auto takes stream;
+ * 2-D matern32 under auto is dense on a small grid (the bound in the
+ * reason) and refused on a large one; a --max-mem below the refined
+ * lattice's need sends auto to dense. */
+static void
+test_offlattice_refusals(void)
+{
+	grf_model m;
+	grf_grid g;
+	grf_sample_opts o = { .method = GRF_METHOD_FFT, .draws = 1,
+		.threads = 1 };
+	grf_sampler *s;
+	rq_err e;
+	int rc;
+
+	model_off2(&m, GRF_OU, &g, 0);
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_EARG && strstr(e.msg, "aliasing error") &&
+	    strstr(e.msg, "goal of 1e-10"), "ou off the lattice, fft: refused "
+	    "naming the bound (%s)", rc ? e.msg : "accepted");
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	o.method = GRF_METHOD_AUTO;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_STREAM,
+	    "... auto is stream");
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	grf_model_free(&m);
+
+	model_off2(&m, GRF_M32, &g, 0);
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
+	    strstr(grf_sampler_reason(s), "aliasing error"), "2-D matern32 "
+	    "off the lattice, auto: dense (%s)", rc ? e.msg :
+	    grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	g.nx = 200;
+	g.ny = 40;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_EARG && strstr(e.msg, "aliasing error") &&
+	    strstr(e.msg, "dense method's limit"), "... on 8000 nodes "
+	    "refused with both reasons (%s)", rc ? e.msg : "accepted");
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	grf_model_free(&m);
+
+	model_off2(&m, GRF_M52, &g, 0);
+	o.max_mem = 64 << 20;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
+	    strstr(grf_sampler_reason(s), "more than --max-mem"), "2-D "
+	    "matern52 off the lattice, auto, --max-mem 64M: dense (%s)", rc ?
+	    e.msg : grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	grf_model_free(&m);
+}
+
 int
 main(void)
 {
@@ -1139,6 +1200,7 @@ main(void)
 	grf_model_free(&m);
 
 	test_offlattice();
+	test_offlattice_refusals();
 	test_truncated();
 	test_refined();
 	test_refined_crn();
