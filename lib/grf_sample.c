@@ -438,23 +438,14 @@ refine_why(const grf_sampler *s, int d, char *msg, size_t msglen)
 	    refine_axis(s, d, i, i + 1));
 }
 
-/* Places the data on the lattice of the grid refined by the smallest
- * factors that fit them (s->rx, s->ry): 0 and s->cnx .. filled, or 1
- * when no refinement up to GRF_REFINE_MAX fits (why into msg). */
+/* With the refinement s->rx, s->ry chosen: its name and spacing, or 1
+ * when the refined counters of the grid's box (grf_sample.h) would pass
+ * 2^48 (why into msg). */
 static int
-lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
+lattice_set(grf_sampler *s, char *msg, size_t msglen)
 {
-	long ilo = 0, ihi, jlo = 0, jhi = 0;
-	size_t i, bny;
+	size_t bny = s->dim == 2 ? (s->g.ny - 1) * s->ry + 1 : 1;
 
-	s->rx = refine_axis(s, 0, 0, s->n);
-	s->ry = s->dim == 2 ? refine_axis(s, 1, 0, s->n) : 1;
-	if (s->rx == 0 || s->ry == 0) {
-		refine_why(s, s->rx == 0 ? 0 : 1, msg, msglen);
-		return 1;
-	}
-	/* the refined counters of the grid's box (grf_sample.h) */
-	bny = s->dim == 2 ? (s->g.ny - 1) * s->ry + 1 : 1;
 	if (((double)(s->g.nx - 1) * (double)s->rx + 1) * (double)bny >=
 	    (double)GRF_NOISE_EXTRA) {
 		snprintf(msg, msglen, "the grid lattice refined %zu x %zu for "
@@ -467,6 +458,26 @@ lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
 		snprintf(s->rstr, sizeof s->rstr, "%zu", s->rx);
 	s->ldx = s->g.dx / (double)s->rx;
 	s->ldy = s->g.dy / (double)s->ry;
+	return 0;
+}
+
+/* Places the data on the lattice of the grid refined by the smallest
+ * factors that fit them (s->rx, s->ry): 0 and s->cnx .. filled, or 1
+ * when no refinement up to GRF_REFINE_MAX fits (why into msg). */
+static int
+lattice(grf_sampler *s, long *di, long *dj, char *msg, size_t msglen)
+{
+	long ilo = 0, ihi, jlo = 0, jhi = 0;
+	size_t i;
+
+	s->rx = refine_axis(s, 0, 0, s->n);
+	s->ry = s->dim == 2 ? refine_axis(s, 1, 0, s->n) : 1;
+	if (s->rx == 0 || s->ry == 0) {
+		refine_why(s, s->rx == 0 ? 0 : 1, msg, msglen);
+		return 1;
+	}
+	if (lattice_set(s, msg, msglen))
+		return 1;
 	ihi = (long)((s->g.nx - 1) * s->rx);
 	if (s->dim == 2)
 		jhi = (long)((s->g.ny - 1) * s->ry);
@@ -936,22 +947,8 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 			hi[1] = (long)s->g.ny - 1;   /* the grid's rows */
 		else
 			axis_extent(s, d, r[d], &lo[d], &hi[d]);
-	{
-		size_t bny = s->dim == 2 ? (s->g.ny - 1) * s->ry + 1 : 1;
-		if (((double)(s->g.nx - 1) * (double)s->rx + 1) * (double)bny
-		    >= (double)GRF_NOISE_EXTRA) {
-			snprintf(msg, msglen, "the grid lattice refined %zu x "
-			    "%zu for the data has more than 2^48 nodes", s->rx,
-			    s->ry);
-			return 1;
-		}
-	}
-	if (s->dim == 2)
-		snprintf(s->rstr, sizeof s->rstr, "%zu x %zu", s->rx, s->ry);
-	else
-		snprintf(s->rstr, sizeof s->rstr, "%zu", s->rx);
-	s->ldx = s->g.dx / (double)s->rx;
-	s->ldy = s->g.dy / (double)s->ry;
+	if (lattice_set(s, msg, msglen))
+		return 1;
 	s->cnx = (size_t)(hi[0] - lo[0] + 1);
 	s->cny = s->dim == 2 ? (size_t)(hi[1] - lo[1] + 1) : 1;
 	s->ox = (size_t)-lo[0];
@@ -1129,12 +1126,15 @@ twiddle(double t, size_t k, size_t m, double *c, double *sn)
 	*sn = sin(a);
 }
 
-/* The real trigonometric interpolant at t (cells) of a real line of m
- * points from its half spectrum G[0 .. m/2] (re, im), already scaled so
- * that the inverse c2r transform gives the line: G_0 + 2 sum_k Re(G_k
- * e^(2 pi i k t/m)) + Re G_(m/2) cos(pi t). */
+/* The real trigonometric interpolant at t (cells) of a line of m points
+ * from its spectrum G (re, im pairs), already scaled so that the inverse
+ * transform gives the line.  full = 0: the half spectrum G[0 .. m/2] of
+ * a real line, G_0 + 2 sum_k Re(G_k e^(2 pi i k t/m)) + Re G_(m/2)
+ * cos(pi t); full = 1: a whole complex line G[0 .. m-1] (a 2-D spectrum
+ * folded over y), Re sum_k G_k e^(2 pi i k' t/m), k' = k - m above m/2,
+ * the Nyquist term with cos(pi t). */
 static double
-line_eval(const double *G, size_t m, double t)
+line_eval(const double *G, size_t m, double t, int full)
 {
 	double v = G[0], c = 1, sn = 0, c1, s1;
 	size_t k;
@@ -1144,46 +1144,17 @@ line_eval(const double *G, size_t m, double t)
 	t = fmod(t, (double)m);
 	twiddle(t, 1, m, &c1, &s1);
 	for (k = 1; 2 * k < m; k++) {
-		double cn;
-		if (k % TWIDDLE_SYNC == 0)
-			twiddle(t, k, m, &c, &sn);
-		else {
-			cn = c * c1 - sn * s1;
-			sn = sn * c1 + c * s1;
-			c = cn;
-		}
-		v += 2 * (G[2 * k] * c - G[2 * k + 1] * sn);
-	}
-	if (m % 2 == 0)
-		v += G[m] * cos(M_PI * t);
-	return v;
-}
-
-/* The same for a complex line G[0 .. m-1] of a 2-D spectrum folded over
- * y: Re sum_k G_k e^(2 pi i k' t/m), k' = k - m above m/2, the Nyquist
- * term with cos(pi t). */
-static double
-cline_eval(const double *G, size_t m, double t)
-{
-	double v = G[0], c = 1, sn = 0, c1, s1;
-	size_t k;
-
-	if (m < 2)
-		return v;
-	t = fmod(t, (double)m);
-	twiddle(t, 1, m, &c1, &s1);
-	for (k = 1; 2 * k < m; k++) {
-		double cn;
 		const double *p = G + 2 * k, *q = G + 2 * (m - k);
 		if (k % TWIDDLE_SYNC == 0)
 			twiddle(t, k, m, &c, &sn);
 		else {
-			cn = c * c1 - sn * s1;
+			double cn = c * c1 - sn * s1;
 			sn = sn * c1 + c * s1;
 			c = cn;
 		}
-		/* Re(p e^(i a)) + Re(q e^(-i a)) */
-		v += (p[0] + q[0]) * c - (p[1] - q[1]) * sn;
+		/* Re(p e^(i a)) + Re(q e^(-i a)); the real line's q = conj p */
+		v += full ? (p[0] + q[0]) * c - (p[1] - q[1]) * sn :
+		    2 * (p[0] * c - p[1] * sn);
 	}
 	if (m % 2 == 0)
 		v += G[m] * cos(M_PI * t);
@@ -1242,8 +1213,8 @@ off_data(const grf_sampler *s, const fftw_complex *C, double *G, double *zd)
 		}
 		for (i = 0; i < s->n; i++)
 			if (s->drow[i] == r)
-				zd[i] = s->sep || s->my == 1 ? line_eval(G, mx,
-				    s->tx[i]) : cline_eval(G, mx, s->tx[i]);
+				zd[i] = line_eval(G, mx, s->tx[i], !s->sep &&
+				    s->my > 1);
 	}
 }
 

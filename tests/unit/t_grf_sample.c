@@ -923,64 +923,44 @@ test_refined_limit(void)
 static void
 model_off2(grf_model *m, grf_kind kind, grf_grid *g, int rows)
 {
-	static const double ell[2] = { 0.6, 0.45 };
 	double x[2 * 12], y[12];
-	size_t n = 0, i;
+	size_t n = rows ? 9 : 12, i;
 
-	model_init(m, kind, 2, 0.8, ell, 0.01);
-	m->mean = GRF_MEAN_CONST;
-	m->nbeta = 1;
-	m->beta[0] = 0.3;
-	for (i = 0; i < 12; i++) {
+	model_se2(m, kind, g);   /* its model and grid, other data */
+	free(m->data.x);
+	free(m->data.y);
+	for (i = 0; i < n; i++) {
 		if (rows) {
-			if (i >= 9)
-				break;
-			x[2 * n] = -0.2 + 0.19 * (double)(i / 3) * 3 +
-			    0.19 * (double)(i % 3);
-			x[2 * n + 1] = -0.5 + 0.3048 * (double)(i % 3);
+			x[2 * i] = -0.2 + 0.19 * (double)i;
+			x[2 * i + 1] = -0.5 + 0.3048 * (double)(i % 3);
 		} else {
-			x[2 * n] = -0.3 + 2.4 * fmod(0.6180339887 * (double)(i +
+			x[2 * i] = -0.3 + 2.4 * fmod(0.6180339887 * (double)(i +
 			    1), 1.0);
-			x[2 * n + 1] = -0.7 + 1.2 * fmod(0.4142135624 * (double)
+			x[2 * i + 1] = -0.7 + 1.2 * fmod(0.4142135624 * (double)
 			    (i + 1), 1.0);
 		}
-		y[n] = 0.3 + 0.5 * sin(1.7 * (double)i) + 0.1 * x[2 * n];
-		n++;
+		y[i] = 0.3 + 0.5 * sin(1.7 * (double)i) + 0.1 * x[2 * i];
 	}
 	model_data(m, n, x, y);
-	g->x0 = 0;
-	g->y0 = -0.5;
-	g->dx = 0.25;
-	g->dy = 0.25;
 	g->nx = 5;
-	g->ny = 4;
 }
 
-/* A profile with 7 data at 0.137 m steps from x = -0.31 (off its 0.2
- * lattice, one before the grid and one beyond it). */
+/* model_1d's profile with 7 data at 0.617 m steps from x = -0.31 (off
+ * its 0.2 lattice, one before the grid and one beyond it). */
 static void
 model_off1(grf_model *m, grf_kind kind, grf_grid *g)
 {
-	static const double ell[1] = { 0.7 };
 	double x[7], y[7];
 	int i;
 
-	model_init(m, kind, 1, 1.3, ell, 0.02);
-	m->mean = GRF_MEAN_LINEAR;
-	m->nbeta = 2;
-	m->beta[0] = -0.1;
-	m->beta[1] = 0.05;
+	model_1d(m, kind, g, 0);
+	free(m->data.x);
+	free(m->data.y);
 	for (i = 0; i < 7; i++) {
 		x[i] = -0.31 + 0.617 * i;
 		y[i] = cos(2.1 * x[i]) - 0.1 + 0.05 * x[i];
 	}
 	model_data(m, 7, x, y);
-	g->x0 = 0;
-	g->y0 = 0;
-	g->dx = 0.2;
-	g->dy = 1;
-	g->nx = 20;
-	g->ny = 1;
 }
 
 /* The frame's conditioning_error_bound is there and within the goal. */
