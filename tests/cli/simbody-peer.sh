@@ -1,0 +1,166 @@
+# mbd-run against an independent peer, Simbody (Debian libsimbody-dev):
+# tests/peer/simbody_model.cpp reads the same model file (mbd-model(5))
+# and integrates it with Simbody's Runge-Kutta-Merson at accuracy 1e-9
+# in joint coordinates, where mbd-run integrates absolute coordinates as
+# an index-2 DAE with BDF (IDA).  Compared: the pendulum, the double
+# pendulum and the slider-crank (samples/mechanisms), and the HMMWV
+# corner (samples/mechanisms/corner.ini: wheel height, spring and shock
+# forces, tire load, the four arm bushings' forces) over one road of four
+# windows: the settle from the design pose, a 5 cm step, a 1-20 Hz sine
+# sweep and a random road.
+#
+# The bounds.  Both solvers control the local error of each step; the
+# global error of a run is that times the growth of errors along the
+# solution.  mbd-run runs at the models' own tolerances (rtol 1e-10,
+# atol 1e-12 for the three mechanisms; rtol 1e-8, atol 1e-10 for the
+# corner), Simbody at relative accuracy 1e-9.  The mechanisms are
+# smooth and conservative: the two agree to ~1e-8 (pendulum over 10 s,
+# slider-crank) and ~1e-9 (double pendulum over 3 s, before its chaos
+# amplifies the difference, ~1e-4 at 10 s), so 1e-6 bounds them with a
+# margin for the platform.  The corner is stiff (bushings of 7e7 N/m) and
+# its shock's rate changes at zero velocity, a kink both solvers step
+# over; there the differences are relative to the channel's largest
+# value in the window (bushing forces to the largest bushing force
+# component), and the bound is 1e-4: a hundred times mbd-run's rtol,
+# the error growth of the hardest window measured (see the numbers this
+# prints).  Runtime: Simbody's explicit method is held to steps of
+# ~4e-5 s by the bushings' fastest mode, ~13 s of CPU for the corner's
+# 2 s.
+. "$RQ_TOP/tests/cli/lib.sh"
+M=$TOP/samples/mechanisms
+INC=/usr/include/simbody
+if ! command -v g++ > /dev/null 2>&1; then
+	skip "simbody peer: g++ not installed (apt-get install g++)"
+	finish
+fi
+if [ ! -f "$INC/Simbody.h" ]; then
+	skip "simbody peer: libsimbody-dev not installed (apt-get install libsimbody-dev)"
+	finish
+fi
+PEER=$TEST_TMP/simbody_model
+if ! g++ -std=c++17 -O2 -I"$INC" -o "$PEER" "$TOP/tests/peer/simbody_model.cpp" \
+    -lSimTKsimbody -lSimTKmath -lSimTKcommon 2> build.err; then
+	notok "simbody peer: the peer does not build: $(head -c 300 build.err)"
+	finish
+fi
+ok "simbody peer: tests/peer/simbody_model.cpp builds against libsimbody-dev"
+
+# diff A B T0 T1 SCALE COL...: the largest |a - b| over the rows of A
+# (the peer) and B (mbd-run) with T0 <= t <= T1, over the columns COL,
+# divided by SCALE (a number), or when SCALE is "rel" by the largest |b|
+# of these columns in the window.  The rows must share their times.
+diff_max() {
+	a=$1 b=$2 t0=$3 t1=$4 sc=$5; shift 5
+	awk -F, -v t0="$t0" -v t1="$t1" -v sc="$sc" -v cols="$*" '
+	    function abs(x) { return x < 0 ? -x : x }
+	    FNR == 1 { nf++; hdr = 0 }
+	    /^#/ { next }
+	    !hdr { hdr = 1; for (i = 1; i <= NF; i++) col[nf, $i] = i; next }
+	    nf == 1 { na++; for (i = 1; i <= NF; i++) A[na, i] = $i; next }
+	    { nb++; for (i = 1; i <= NF; i++) B[nb, i] = $i }
+	    END {
+	        if (na != nb) { print "rows " na " != " nb; exit }
+	        n = split(cols, c, " "); d = 0; s = 0
+	        for (k = 1; k <= n; k++)
+	            if (!col[1, c[k]] || !col[2, c[k]]) { print "no column " c[k]; exit }
+	        for (r = 1; r <= na; r++) {
+	            if (abs(A[r, 1] - B[r, 1]) > 1e-9) { print "t " A[r, 1] " != " B[r, 1]; exit }
+	            if (B[r, 1] < t0 - 1e-9 || B[r, 1] > t1 + 1e-9) continue
+	            for (k = 1; k <= n; k++) {
+	                x = abs(A[r, col[1, c[k]]] - B[r, col[2, c[k]]])
+	                if (x > d) d = x
+	                y = abs(B[r, col[2, c[k]]]); if (y > s) s = y
+	            }
+	        }
+	        if (sc == "rel") sc = s
+	        printf "%.3g\n", d / sc
+	    }' "$a" "$b"
+}
+# le A B: A <= B, both numbers (a message in A fails)
+le() {
+	awk -v a="$1" -v b="$2" 'BEGIN {
+	    num = "^[-+]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][-+]?[0-9]+)?$"
+	    exit !(a ~ num && b ~ num && a + 0 <= b + 0) }'
+}
+# within DESCRIPTION VALUE BOUND
+within() { check "$1: $2 <= $3" le "$2" "$3"; }
+
+# --- the pendulum chain and the slider-crank ----------------------------
+for m in pendulum double_pendulum slider_crank; do
+	T=
+	[ $m = double_pendulum ] && T="-t 3"
+	if ! mbd-run -m "$M/$m.ini" $T -o mb-$m.csv 2> err ||
+	    ! "$PEER" "$M/$m.ini" $T -o sb-$m.csv 2>> err; then
+		notok "simbody peer: $m runs on both ($(head -c 300 err))"
+		continue
+	fi
+	case $m in
+	pendulum)
+		within "pendulum, 10 s: hinge angle, |peer - mbd-run| (rad)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 10 1 angle)" 1e-6
+		within "pendulum, 10 s: bob x, z (m)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 10 1 x z)" 1e-6
+		within "pendulum, 10 s: ke, pe, energy relative to the largest" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 10 rel ke pe energy)" 1e-6 ;;
+	double_pendulum)
+		within "double pendulum, 3 s: theta1, theta2 (rad)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 3 1 theta1 theta2)" 1e-6
+		within "double pendulum, 3 s: ke, pe, energy relative" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 3 rel ke pe energy)" 1e-6 ;;
+	slider_crank)
+		within "slider-crank, 2 turns: slider x (m)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 1 x)" 1e-9
+		within "slider-crank: crank angle (rad)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 1 theta)" 1e-9
+		within "slider-crank: driving torque relative" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel torque)" 1e-6
+		within "slider-crank: rail reaction fy relative" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel rail_fy)" 1e-6 ;;
+	esac
+done
+
+# --- the HMMWV corner ------------------------------------------------------
+# The road r(t) (m), knots for pchip: at rest to 0.3 s, a 5 cm step over
+# 10 ms, a sweep from 0.6 to 1.4 s of 2 cm about 5 cm whose frequency
+# rises linearly from 1 to 20 Hz (50 ms fade in and out), then random
+# heights, 5 cm +- 2 cm at 10 ms knots (a 10 cm grid at 10 m/s), to 2 s.
+awk 'BEGIN {
+	srand(15); print "t,r"
+	print "0,0"; print "0.3,0"; print "0.31,0.05"
+	T = 0.8; f0 = 1; f1 = 20; pi = 3.141592653589793
+	for (k = 0; k <= 800; k++) {
+		tau = k / 1000; a = 0.02
+		if (tau < 0.05) a *= tau / 0.05
+		if (tau > T - 0.05) a *= (T - tau) / 0.05
+		printf "%.3f,%.12g\n", 0.6 + tau,
+		    0.05 + a * sin(2 * pi * (f0 * tau + (f1 - f0) * tau * tau / (2 * T)))
+	}
+	for (k = 1; k <= 60; k++)
+		printf "%.2f,%.12g\n", 1.4 + k / 100, 0.05 + 0.04 * (rand() - 0.5)
+}' > road.csv
+awk '/^\[curve road\]/ { print; print "file = road.csv"; print "xcol = t"
+	 print "ycol = r"; print "interp = pchip"; skip = 1; next }
+     /^\[/ { skip = 0 }
+     skip { next }
+     /^t_end/ { print "t_end = 2"; next }
+     { print }' "$M/corner.ini" > corner.ini
+if ! mbd-run -m corner.ini -o mb-corner.csv 2> err ||
+    ! "$PEER" corner.ini -o sb-corner.csv 2>> err; then
+	notok "simbody peer: the corner runs on both ($(head -c 300 err))"
+	finish
+fi
+check "corner: the road input is the same prescribed r(t) in both (1e-12 m)" \
+    le "$(diff_max sb-corner.csv mb-corner.csv 0 2 1 road)" 1e-12
+BUSH="lca_front_fx lca_front_fy lca_front_fz lca_rear_fx lca_rear_fy lca_rear_fz uca_front_fx uca_front_fy uca_front_fz uca_rear_fx uca_rear_fy uca_rear_fz"
+for w in "settle 0 0.3" "step 0.3 0.6" "sweep 0.6 1.4" "random 1.4 2"; do
+	set -- $w
+	within "corner, $1 ($2-$3 s): wheel height relative" \
+	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel wheel_z)" 1e-4
+	for ch in spring_f shock_f tire_fz; do
+		within "corner, $1: $ch relative" \
+		    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $ch)" 1e-4
+	done
+	within "corner, $1: the four bushings' forces relative to the largest" \
+	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $BUSH)" 1e-4
+done
+finish
