@@ -15,7 +15,7 @@ DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
             librandom123-dev
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
-            r-cran-randomfields groff-base clang time
+            r-cran-randomfields groff-base clang time libsimbody-dev g++
 
 ifeq ($(SAN),1)
 O       = build/san

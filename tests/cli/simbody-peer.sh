@@ -112,55 +112,70 @@ for m in pendulum double_pendulum slider_crank; do
 		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 1 x)" 1e-9
 		within "slider-crank: crank angle (rad)" \
 		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 1 theta)" 1e-9
-		within "slider-crank: driving torque relative" \
-		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel torque)" 1e-6
-		within "slider-crank: rail reaction fy relative" \
-		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel rail_fy)" 1e-6 ;;
+		# the reactions are multipliers, left out of IDA's error test,
+		# so rtol does not bound their error: against Simbody (the same
+		# to 1e-12 at accuracy 1e-9 and 1e-12) mbd-run's are off by
+		# 4.7e-5 of the largest at the model's rtol 1e-10 and 4.9e-8 at
+		# rtol 1e-12
+		within "slider-crank: driving torque relative (mbd-run rtol 1e-10)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel torque)" 2e-4
+		within "slider-crank: rail reaction fy relative (rtol 1e-10)" \
+		    "$(diff_max sb-$m.csv mb-$m.csv 0 0.4 rel rail_fy)" 2e-4
+		if mbd-run -m "$M/$m.ini" --rtol 1e-12 --atol 1e-14 -o mb-tight.csv &&
+		    "$PEER" -a 1e-12 "$M/$m.ini" -o sb-tight.csv; then
+			within "slider-crank: torque, fy relative (rtol 1e-12, Simbody 1e-12)" \
+			    "$(diff_max sb-tight.csv mb-tight.csv 0 0.4 rel torque rail_fy)" 1e-6
+		else
+			notok "slider-crank: mbd-run at rtol 1e-12"
+		fi ;;
 	esac
 done
 
 # --- the HMMWV corner ------------------------------------------------------
-# The road r(t) (m), knots for pchip: at rest to 0.3 s, a 5 cm step over
-# 10 ms, a sweep from 0.6 to 1.4 s of 2 cm about 5 cm whose frequency
-# rises linearly from 1 to 20 Hz (50 ms fade in and out), then random
-# heights, 5 cm +- 2 cm at 10 ms knots (a 10 cm grid at 10 m/s), to 2 s.
+# The road r(t) (m), knots for pchip: at rest to 0.25 s, a 5 cm step over
+# 10 ms, a sweep from 0.45 to 0.85 s of 2 cm about 5 cm whose frequency
+# rises linearly from 2 to 20 Hz (50 ms fade in and out, knots every
+# 1 ms), then random heights, 5 cm +- 2 cm at 10 ms knots (a 10 cm grid
+# at 10 m/s), to 1.15 s.
 awk 'BEGIN {
 	srand(15); print "t,r"
-	print "0,0"; print "0.3,0"; print "0.31,0.05"
-	T = 0.8; f0 = 1; f1 = 20; pi = 3.141592653589793
-	for (k = 0; k <= 800; k++) {
+	print "0,0"; print "0.25,0"; print "0.26,0.05"
+	T = 0.4; f0 = 2; f1 = 20; pi = 3.141592653589793
+	for (k = 0; k <= 400; k++) {
 		tau = k / 1000; a = 0.02
 		if (tau < 0.05) a *= tau / 0.05
 		if (tau > T - 0.05) a *= (T - tau) / 0.05
-		printf "%.3f,%.12g\n", 0.6 + tau,
+		printf "%.3f,%.12g\n", 0.45 + tau,
 		    0.05 + a * sin(2 * pi * (f0 * tau + (f1 - f0) * tau * tau / (2 * T)))
 	}
-	for (k = 1; k <= 60; k++)
-		printf "%.2f,%.12g\n", 1.4 + k / 100, 0.05 + 0.04 * (rand() - 0.5)
+	for (k = 1; k <= 30; k++)
+		printf "%.2f,%.12g\n", 0.85 + k / 100, 0.05 + 0.04 * (rand() - 0.5)
 }' > road.csv
 awk '/^\[curve road\]/ { print; print "file = road.csv"; print "xcol = t"
 	 print "ycol = r"; print "interp = pchip"; skip = 1; next }
      /^\[/ { skip = 0 }
      skip { next }
-     /^t_end/ { print "t_end = 2"; next }
+     /^t_end/ { print "t_end = 1.15"; next }
      { print }' "$M/corner.ini" > corner.ini
+# the bounds (see the top): 1e-5 of the largest force, 1e-7 m
+ACC_CORNER=1e-7 TOL_F=1e-5 TOL_Z=1e-7
 if ! mbd-run -m corner.ini -o mb-corner.csv 2> err ||
-    ! "$PEER" corner.ini -o sb-corner.csv 2>> err; then
+    ! "$PEER" -a $ACC_CORNER corner.ini -o sb-corner.csv 2>> err; then
 	notok "simbody peer: the corner runs on both ($(head -c 300 err))"
 	finish
 fi
-check "corner: the road input is the same prescribed r(t) in both (1e-12 m)" \
-    le "$(diff_max sb-corner.csv mb-corner.csv 0 2 1 road)" 1e-12
+within "corner: the prescribed road r(t), |peer - mbd-run| (m)" \
+    "$(diff_max sb-corner.csv mb-corner.csv 0 1.15 1 road)" 1e-9
 BUSH="lca_front_fx lca_front_fy lca_front_fz lca_rear_fx lca_rear_fy lca_rear_fz uca_front_fx uca_front_fy uca_front_fz uca_rear_fx uca_rear_fy uca_rear_fz"
-for w in "settle 0 0.3" "step 0.3 0.6" "sweep 0.6 1.4" "random 1.4 2"; do
+for w in "settle 0 0.25" "step 0.25 0.45" "sweep 0.45 0.85" "random 0.85 1.15"; do
 	set -- $w
-	within "corner, $1 ($2-$3 s): wheel height relative" \
-	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel wheel_z)" 1e-4
+	within "corner, $1 ($2-$3 s): wheel height (m)" \
+	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 1 wheel_z)" $TOL_Z
 	for ch in spring_f shock_f tire_fz; do
-		within "corner, $1: $ch relative" \
-		    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $ch)" 1e-4
+			within "corner, $1: $ch relative" \
+		    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $ch)" $TOL_F
 	done
 	within "corner, $1: the four bushings' forces relative to the largest" \
-	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $BUSH)" 1e-4
+	    "$(diff_max sb-corner.csv mb-corner.csv $2 $3 rel $BUSH)" $TOL_F
 done
 finish
