@@ -1,31 +1,40 @@
 # mbd-run against an independent peer, Simbody (Debian libsimbody-dev):
 # tests/peer/simbody_model.cpp reads the same model file (mbd-model(5))
-# and integrates it with Simbody's Runge-Kutta-Merson at accuracy 1e-9
-# in joint coordinates, where mbd-run integrates absolute coordinates as
+# and integrates it with Simbody's Runge-Kutta-Merson in joint
+# coordinates, where mbd-run integrates absolute coordinates as
 # an index-2 DAE with BDF (IDA).  Compared: the pendulum, the double
 # pendulum and the slider-crank (samples/mechanisms), and the HMMWV
 # corner (samples/mechanisms/corner.ini: wheel height, spring and shock
 # forces, tire load, the four arm bushings' forces) over one road of four
-# windows: the settle from the design pose, a 5 cm step, a 1-20 Hz sine
+# windows: the settle from the design pose, a 5 cm step, a 2-20 Hz sine
 # sweep and a random road.
 #
 # The bounds.  Both solvers control the local error of each step; the
 # global error of a run is that times the growth of errors along the
 # solution.  mbd-run runs at the models' own tolerances (rtol 1e-10,
 # atol 1e-12 for the three mechanisms; rtol 1e-8, atol 1e-10 for the
-# corner), Simbody at relative accuracy 1e-9.  The mechanisms are
-# smooth and conservative: the two agree to ~1e-8 (pendulum over 10 s,
-# slider-crank) and ~1e-9 (double pendulum over 3 s, before its chaos
-# amplifies the difference, ~1e-4 at 10 s), so 1e-6 bounds them with a
-# margin for the platform.  The corner is stiff (bushings of 7e7 N/m) and
-# its shock's rate changes at zero velocity, a kink both solvers step
-# over; there the differences are relative to the channel's largest
-# value in the window (bushing forces to the largest bushing force
-# component), and the bound is 1e-4: a hundred times mbd-run's rtol,
-# the error growth of the hardest window measured (see the numbers this
-# prints).  Runtime: Simbody's explicit method is held to steps of
-# ~4e-5 s by the bushings' fastest mode, ~13 s of CPU for the corner's
-# 2 s.
+# corner), Simbody at relative accuracy 1e-9 (mechanisms) and 1e-7 (the
+# corner, whose steps Simbody's explicit method must keep below ~4e-5 s
+# for the stability of the bushings' fastest modes anyway, so a tighter
+# accuracy buys nothing but time).  The mechanisms are smooth: the two
+# agree to ~1e-8 (pendulum over 10 s, slider-crank) and ~1e-9 (double
+# pendulum over 3 s, before its chaos amplifies the difference, ~1e-4 at
+# 10 s), so 1e-6 bounds them with a margin for the platform.  Joint
+# reactions are multipliers that IDA leaves out of its error test, so
+# rtol does not bound them: they get bounds of their own, below.  The
+# corner is stiff (bushings of 7e7 N/m) and its shock's rate changes at
+# zero velocity, a kink both solvers step over; its force differences
+# are relative to the channel's largest value in the window (bushing
+# forces to the largest bushing force component).  Measured: up to
+# 1.2e-6 (the tire load in the sweep: mbd-run's share, as mbd-run at
+# rtol 1e-10 moves by as much) and 7.5e-7 (the bushings: Simbody's
+# share, as Simbody at 1e-9 moves by as much); with mbd-run at rtol
+# 1e-10 and Simbody at 1e-9 (too slow for make check) the two agree to
+# 2.5e-8 and 1.8e-8, the wheel height to 1.2e-10 m.  The error growth
+# is thus ~100 times the tolerance; the bound is 1e-5, a thousand times
+# mbd-run's rtol and a hundred times Simbody's accuracy.  The wheel
+# height agrees to 1.2e-8 m, bound 1e-7 m.  Runtime: ~14 s of CPU for
+# the peer's corner (26000 steps), ~25 s for the whole test.
 . "$RQ_TOP/tests/cli/lib.sh"
 M=$TOP/samples/mechanisms
 INC=/usr/include/simbody

@@ -764,7 +764,6 @@ element(const Sim &S, const State &st, const ForceDef &f, Vec3 &F, Vec3 &T,
 	Vec3 pj = bj.findStationLocationInGround(st, mj.X.p());
 	Vec3 vi = bi.findStationVelocityInGround(st, mi.X.p());
 	Vec3 vj = bj.findStationVelocityInGround(st, mj.X.p());
-	double o[3];
 
 	if (f.type == "spring") {
 		Vec3 d = pj - pi;
@@ -804,7 +803,6 @@ element(const Sim &S, const State &st, const ForceDef &f, Vec3 &F, Vec3 &T,
 	}
 	F = AJ * FJ;
 	T = AJ * TJ;
-	(void)o;
 	for (int a = 0; a < 3; a++) {
 		v[6 + a] = x[a];
 		v[9 + a] = th[a];
