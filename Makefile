@@ -17,7 +17,7 @@ DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             librandom123-dev
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
             r-cran-randomfields groff-base clang time gnuplot-nox parallel \
-            slurm-wlm munge valgrind
+            slurm-wlm munge valgrind libsimbody-dev g++
 
 ifeq ($(SAN),1)
 O       = build/san
