@@ -3,7 +3,8 @@
 # and integrates it with Simbody's Runge-Kutta-Merson in joint
 # coordinates, where mbd-run integrates absolute coordinates as
 # an index-2 DAE with BDF (IDA).  Compared: the pendulum, the double
-# pendulum and the slider-crank (samples/mechanisms), and the HMMWV
+# pendulum, the slider-crank and Andrews' squeezing mechanism
+# (samples/mechanisms), and the HMMWV
 # corner (samples/mechanisms/corner.ini: wheel height, spring and shock
 # forces, tire load, the four arm bushings' forces) over one road of four
 # windows: the settle from the design pose, a 5 cm step, a 2-20 Hz sine
@@ -139,6 +140,27 @@ for m in pendulum double_pendulum slider_crank; do
 		fi ;;
 	esac
 done
+
+# --- Andrews' squeezing mechanism ----------------------------------------
+# Seven bodies, ten revolute joints closing three loops at E (Simbody's
+# tree takes seven, the other three are constraints with redundant rows),
+# a spring and a motor torque.  Both at tight tolerance, the angles
+# against each other over the run and against the Test Set for IVP
+# Solvers' reference at t = 0.03 s (as tests/cli/mbd-run.sh), 1e-6 rad.
+REF='15.81077119629904 -15.75637105984298 4.082224013073101e-2 -0.5347301163226948 0.5244099658805304 0.5347301163226948 1.048080741042263'
+ANG="beta theta gamma phi delta omega epsilon"
+if mbd-run -m "$M/andrews.ini" --rtol 1e-11 --atol 1e-11 -o mb-andrews.csv 2> err &&
+    "$PEER" -a 1e-10 "$M/andrews.ini" -o sb-andrews.csv 2>> err; then
+	within "andrews, 30 ms: the seven angles, |peer - mbd-run| (rad)" \
+	    "$(diff_max sb-andrews.csv mb-andrews.csv 0 0.03 1 $ANG)" 1e-6
+	e=$(awk -F, -v ref="$REF" '/^#/ || !/^0.03,/ { next }
+	    { split(ref, r, " "); m = 0
+	      for (i = 2; i <= 8; i++) { d = $i - r[i - 1]; if (d < 0) d = -d; if (d > m) m = d }
+	      printf "%.3g\n", m }' sb-andrews.csv)
+	within "andrews: the peer's angles at 0.03 s against the test set (rad)" "$e" 1e-6
+else
+	notok "simbody peer: andrews runs on both ($(head -c 300 err))"
+fi
 
 # --- the HMMWV corner ------------------------------------------------------
 # The road r(t) (m), knots for pchip: at rest to 0.25 s, a 5 cm step over

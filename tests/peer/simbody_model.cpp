@@ -27,7 +27,8 @@
  * ignored); [ground] markers; [body] mass, inertia, cm, position,
  * orientation, relative_to, markers (no initial velocities); joints
  * spherical, revolute, prismatic, fixed, distance, ground; [motion] on a
- * revolute or prismatic joint of the tree; forces spring and bushing;
+ * revolute or prismatic joint of the tree; forces spring, bushing,
+ * force and torque;
  * curves inline or from a CSV file; channels of bodies (x y z vx vy vz
  * wx wy wz ke, marker x y z), joints (angle, disp; reactions of tree
  * joints), springs, bushings, ke, pe, energy.  Anything else is refused.
@@ -43,6 +44,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -458,9 +460,10 @@ struct JointDef {
 
 struct ForceDef {
 	std::string name, type;
-	int i = -1, j = -1, report = -1;
-	Fn k[6], c[6], act;
+	int i = -1, j = -1, report = -1;  /* force, torque: j the reaction */
+	Fn k[6], c[6], act, comp[3];
 	double len0 = -1;
+	bool follower = false;
 };
 
 struct Model {
@@ -671,11 +674,37 @@ read_model(const std::string &path)
 			ForceDef F;
 			F.name = s.name;
 			const Entry *t = s.find("type");
-			if (!t || (t->val != "spring" && t->val != "bushing"))
+			if (!t || (t->val != "spring" && t->val != "bushing" &&
+			    t->val != "force" && t->val != "torque"))
 				fail_at(s.line, "force type not supported by the Simbody "
 				    "peer");
 			F.type = t->val;
 			F.i = marker_of(m, s.find("i"), s, "i");
+			if (F.type == "force" || F.type == "torque") {
+				/* components, constant or functions of time, in ground
+				 * axes or marker i's; an optional reaction marker */
+				for (int a = 0; a < 3; a++)
+					F.comp[a].c = { 0 };
+				for (const Entry &e : s.e) {
+					if (e.key == "value") {
+						std::vector<double> v = numbers(e, 3, 3);
+						for (int a = 0; a < 3; a++)
+							F.comp[a].c = { v[a] };
+					} else if (e.key == "x" || e.key == "y" || e.key == "z") {
+						F.comp[e.key[0] - 'x'] = parse_fn(e, false);
+					} else if (e.key == "frame") {
+						if (e.val != "ground" && e.val != "i")
+							fail_at(e.line, "frame: ground or i");
+						F.follower = e.val == "i";
+					} else if (e.key == "reaction") {
+						F.j = marker_of(m, &e, s, "reaction");
+					} else if (e.key != "type" && e.key != "i") {
+						fail_at(e.line, "key '" + e.key + "' not supported");
+					}
+				}
+				m.forces.push_back(F);
+				continue;
+			}
 			F.j = marker_of(m, s.find("j"), s, "j");
 			F.report = s.find("report") ? marker_of(m, s.find("report"), s,
 			    "report") : (F.type == "bushing" ? F.j : F.i);
@@ -757,6 +786,20 @@ element(const Sim &S, const State &st, const ForceDef &f, Vec3 &F, Vec3 &T,
     double v[12], double *pe)
 {
 	const Model &m = *S.m;
+	if (f.type == "force" || f.type == "torque") {
+		Vec3 fv;
+		for (int a = 0; a < 3; a++)
+			fv[a] = f.comp[a].value(st.getTime());
+		if (f.follower)
+			fv = marker_G(S, st, f.i).R() * fv;
+		F = f.type == "force" ? fv : Vec3(0);
+		T = f.type == "torque" ? fv : Vec3(0);
+		for (int a = 0; a < 3; a++)
+			v[a] = fv[a];
+		if (pe)
+			*pe = 0;
+		return;
+	}
 	const Marker &mi = m.markers[f.i], &mj = m.markers[f.j];
 	const MobilizedBody &bi = m.bodies[mi.body].mobod,
 	    &bj = m.bodies[mj.body].mobod;
@@ -819,9 +862,22 @@ public:
 			Vec3 F, T;
 			double v[12];
 			element(*S, st, f, F, T, v, nullptr);
-			const Marker &mi = S->m->markers[f.i], &mj = S->m->markers[f.j];
-			const MobilizedBody &bi = S->m->bodies[mi.body].mobod,
-			    &bj = S->m->bodies[mj.body].mobod;
+			const Marker &mi = S->m->markers[f.i];
+			const MobilizedBody &bi = S->m->bodies[mi.body].mobod;
+			if (f.type == "force" || f.type == "torque") {
+				/* at i's origin; the opposite at the reaction marker's */
+				bi.applyForceToBodyPoint(st, mi.X.p(), F, bf);
+				bi.applyBodyTorque(st, T, bf);
+				if (f.j >= 0) {
+					const Marker &mr = S->m->markers[f.j];
+					const MobilizedBody &br = S->m->bodies[mr.body].mobod;
+					br.applyForceToBodyPoint(st, mr.X.p(), -F, bf);
+					br.applyBodyTorque(st, -T, bf);
+				}
+				continue;
+			}
+			const Marker &mj = S->m->markers[f.j];
+			const MobilizedBody &bj = S->m->bodies[mj.body].mobod;
 			if (f.type == "spring") {
 				bi.applyForceToBodyPoint(st, mi.X.p(), F, bf);
 				bj.applyForceToBodyPoint(st, mj.X.p(), -F, bf);
@@ -1173,6 +1229,15 @@ value(Sim &S, const State &st, const Channel &c)
 		Vec3 F, T;
 		double v[12];
 		element(S, st, f, F, T, v, nullptr);
+		if (f.type == "force" || f.type == "torque") {
+			/* the applied vector in ground axes */
+			if (w == (f.type == "force" ? "fx" : "tx") ||
+			    w == (f.type == "force" ? "fy" : "ty") ||
+			    w == (f.type == "force" ? "fz" : "tz"))
+				return v[comp(w)];
+			throw Fail("channel '" + w + "' of '" + f.name + "' not "
+			    "supported");
+		}
 		if (f.type == "spring") {
 			static const char *const n[4] = { "f", "defl", "length", "vel" };
 			for (int k = 0; k < 4; k++)
@@ -1285,7 +1350,7 @@ main(int argc, char **argv)
 			}
 			const State &s = integ.getState();
 			S.sys.realize(s, Stage::Acceleration);
-			os << t;
+			os << std::setprecision(12) << t << std::setprecision(17);
 			for (const Channel &c : ch)
 				os << "," << value(S, s, c);
 			os << "\n";
