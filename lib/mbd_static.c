@@ -31,6 +31,39 @@
 #define MBD_STATIC_FTOL 1e-12
 #define MBD_STATIC_PHI 1e-13
 #define MBD_STATIC_MAXIT 40
+/* The shortest damped step tried before the statics give up. */
+#define MBD_STATIC_MINSTEP 1e-6
+/* Near the tolerances (this many times them) a step that stops reducing
+ * the residual is round-off, and the statics end there. */
+#define MBD_STATIC_ROUNDOFF 1e4
+
+/* The residual at y, its largest force row |F| (fmax, N) and position
+ * row (pmax, m) and the scaled worst of the two (1: converged); nonzero
+ * when the residual is not finite. */
+static int
+measure(mbd_dae *d, double *y, double *yp, double *F, const long *row,
+    int m, long nforce, double W, double *fmax, double *pmax, double *worst)
+{
+	int i;
+
+	*fmax = *pmax = 0;
+	if (mbd_dae_residual(d, 0, y, yp, F) != 0)
+		return -1;
+	for (i = 0; i < m; i++) {
+		double a = fabs(F[row[i]]);
+		if (!isfinite(a))
+			return -1;
+		if (row[i] < nforce) {
+			if (a > *fmax)
+				*fmax = a;
+		} else if (a > *pmax) {
+			*pmax = a;
+		}
+	}
+	*worst = *fmax / (W * MBD_STATIC_FTOL) > *pmax / MBD_STATIC_PHI ?
+	    *fmax / (W * MBD_STATIC_FTOL) : *pmax / MBD_STATIC_PHI;
+	return 0;
+}
 
 /* Scales the rows of the m x n column-major A (and b) to a largest entry
  * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
@@ -115,7 +148,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it;
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
-	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, W, moved, prev = HUGE_VAL;
+	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *ysave = NULL, W, moved,
+	    prev = HUGE_VAL, fmax, pmax, worst;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
 	mbd_dae *d = NULL;
@@ -146,8 +180,9 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
 	x = malloc((size_t)nc * sizeof *x);
 	cs = malloc((size_t)nc * sizeof *cs);
+	ysave = malloc((size_t)nc * sizeof *ysave);
 	if (!y || !yp || !F || !J || !row || !col || !drop || !A || !rhs || !x ||
-	    !cs) {
+	    !cs || !ysave) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -188,30 +223,19 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
 	if (!(W > 0))
 		W = 1;
+	if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax, &worst)) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
+		    "singular or not finite at the estimated pose");
+		goto out;
+	}
 	for (it = 0;; it++) {
-		double fmax = 0, pmax = 0, worst;
-		if (mbd_dae_residual(d, 0, y, yp, F) != 0) {
-			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
-			    "singular or not finite at Newton iteration %d", it);
-			goto out;
-		}
-		for (i = 0; i < m; i++) {
-			double a = fabs(F[row[i]]);
-			if (row[i] < 13L * nb) {
-				if (a > fmax)
-					fmax = a;
-			} else if (a > pmax) {
-				pmax = a;
-			}
-		}
-		worst = fmax / (W * MBD_STATIC_FTOL) > pmax / MBD_STATIC_PHI ?
-		    fmax / (W * MBD_STATIC_FTOL) : pmax / MBD_STATIC_PHI;
+		double alpha;
 		*resid = fmax / W;
 		if (worst <= 1)
 			break;
 		/* round-off: a step that no longer halves the residual ends
 		 * it once it is near the tolerance */
-		if (worst > 0.5 * prev && worst < 1e4)
+		if (worst > 0.5 * prev && worst < MBD_STATIC_ROUNDOFF)
 			break;
 		if (it >= MBD_STATIC_MAXIT) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: Newton did not "
@@ -255,9 +279,40 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			    "free to move at rest?)", it);
 			goto out;
 		}
-		for (j = 0; j < nc; j++)
-			y[col[j]] += rhs[j] * cs[j];
+		/* damped Newton (backtracking on the scaled residual's largest
+		 * component): from an estimated pose with a tire short of the
+		 * road (a rough road under one wheel), or one deep in it, the
+		 * full step overshoots by the tire's missing or stiff contact
+		 * and plain Newton diverges */
+		for (j = 0; j < nc; j++) {
+			x[j] = rhs[j] * cs[j];
+			ysave[j] = y[col[j]];
+		}
+		for (alpha = 1;; alpha *= 0.5) {
+			double wt;
+			for (j = 0; j < nc; j++)
+				y[col[j]] = ysave[j] + alpha * x[j];
+			if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax,
+			    &wt) == 0 && wt < worst) {
+				worst = wt;
+				break;
+			}
+			if (alpha < MBD_STATIC_MINSTEP && worst < MBD_STATIC_ROUNDOFF) {
+				/* round-off: the residual is as small as it gets */
+				for (j = 0; j < nc; j++)
+					y[col[j]] = ysave[j];
+				goto done;
+			}
+			if (alpha < MBD_STATIC_MINSTEP) {
+				rc = rq_err_set(e, RQ_ECOMPUTE, "statics: no Newton "
+				    "step reduces the residual at iteration %d (force "
+				    "residual %.3g of the weight, constraints %.3g m)",
+				    it, *resid, pmax);
+				goto out;
+			}
+		}
 	}
+done:
 	*iters = it;
 	for (b = 0; b < nb; b++) {
 		const double *p = y + mbd_iq(b) + 3;
@@ -281,5 +336,6 @@ out:
 	free(rhs);
 	free(x);
 	free(cs);
+	free(ysave);
 	return rc;
 }

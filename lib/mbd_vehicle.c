@@ -1426,10 +1426,23 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 	for (k = 0; k < 2; k++)
 		if (r->contact >= 0)
 			v->ax[k].tire.contact = r->contact;
-	/* the road height where the front axle starts the settle */
+	/* the road height where the front axle starts the settle; for the
+	 * statics the lowest of the four wheels' (so that every tire
+	 * starts on the road: a tire in the air has no stiffness for
+	 * Newton to see, and a rough road lifts one by centimetres) */
 	road_eval(rd, r->start - r->speed * mbd_vehicle_settle(v), r->lateral,
 	    &zr, &dx,
 	    &dy, &mu);
+	if (v->equil != VH_SETTLE)
+		for (c = 0; c < 4; c++) {
+			const vh_axle *x = &v->ax[c / 2];
+			double zc;
+			road_eval(rd, r->start - v->ax[0].loc[0] - v->ax[0].spindle[0] +
+			    x->loc[0] + x->spindle[0], r->lateral + (c % 2 ? -1 : 1) *
+			    (x->loc[1] + x->spindle[1]), &zc, &dx, &dy, &mu);
+			if (zc < zr)
+				zr = zc;
+		}
 	if (build_text(v, r, zr, &mb) != 0) {
 		free(mb.p);
 		return rq_err_set(e, RQ_ENOMEM, "out of memory");
