@@ -2331,6 +2331,111 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 	return RQ_OK;
 }
 
+/* --std with data off the lattice: the kriging variance's reduction
+ * k_S^T A^-1_SS k_S over the data S within the kernel's reach of each
+ * x-slice only (A = K_DD + nugget I, A^-1 once by dpotri), O(N s^2)
+ * for s data within reach instead of O(N n^2).  The data left out have
+ * |k| <= tol sigma2, so the reduction's error is at most tol sigma2
+ * ||A^-1||_1 (2 ||k_S||_1 + n tol sigma2) <= tol sigma2^2 ||A^-1||_1
+ * 3 n; tol is chosen to keep that below GRF_COND_TOL sigma2 / 10. */
+typedef struct xsort {
+	double x;
+	size_t i;
+} xsort;
+
+static int
+xsort_cmp(const void *a, const void *b)
+{
+	double u = ((const xsort *)a)->x, w = ((const xsort *)b)->x;
+
+	return u < w ? -1 : u > w;
+}
+
+static int
+std_local(const grf_sampler *s, double *v, rq_err *e)
+{
+	size_t n = s->n, ny = s->dim == 2 ? s->g.ny : 1, i, j, ix, iy;
+	size_t a = 0, b = 0, ca = 1, cb = 0, ns, L;
+	double *Ai = malloc(n * n * sizeof *Ai), *Bs = NULL, *Ks = NULL;
+	double *V = NULL, norm1 = 0, tol, Rx, x[GRF_MAX_DIM];
+	xsort *xs = malloc(n * sizeof *xs);
+	int rc = RQ_OK;
+
+	if (!Ai || !xs || !(Bs = malloc(n * n * sizeof *Bs)) ||
+	    !(Ks = malloc(n * ny * sizeof *Ks)) ||
+	    !(V = malloc(n * ny * sizeof *V))) {
+		rc = oom(e);
+		goto out;
+	}
+	memcpy(Ai, s->Ld, n * n * sizeof *Ai);
+	if (LAPACKE_dpotri(LAPACK_COL_MAJOR, 'L', (lapack_int)n, Ai,
+	    (lapack_int)n) != 0) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "the inverse of K_DD + nugget I "
+		    "failed");
+		goto out;
+	}
+	for (j = 0; j < n; j++) {
+		double c = 0;
+		for (i = j + 1; i < n; i++)
+			Ai[j + i * n] = Ai[i + j * n];
+		for (i = 0; i < n; i++)
+			c += fabs(Ai[i + j * n]);
+		norm1 = fmax(norm1, c);
+	}
+	tol = GRF_COND_TOL / 10 / (3 * (double)n * s->k.sigma2 * norm1 + 1e-300);
+	if (tol > EMBED_TAIL_TOL)
+		tol = EMBED_TAIL_TOL;
+	if (tol < 1e-300)
+		tol = 1e-300;
+	/* reach along x at tol (the other axis at lag 0 bounds it) */
+	L = reach_at(&s->k, 0, s->g.dx, tol, REACH_MAX);
+	Rx = (double)(L + 1) * s->g.dx;
+	for (i = 0; i < n; i++) {
+		xs[i].x = s->xd[i * s->dim];
+		xs[i].i = i;
+	}
+	qsort(xs, n, sizeof *xs, xsort_cmp);
+	for (ix = 0; ix < s->g.nx; ix++) {
+		double xc = s->g.x0 + (double)ix * s->g.dx, *vs = v + ix * ny;
+		while (a < n && xs[a].x < xc - Rx)
+			a++;
+		if (b < a)
+			b = a;
+		while (b < n && xs[b].x <= xc + Rx)
+			b++;
+		if ((ns = b - a) == 0)
+			continue;
+		if (a != ca || b != cb) {  /* A^-1 on the data in reach */
+			for (j = 0; j < ns; j++)
+				for (i = 0; i < ns; i++)
+					Bs[i + j * ns] = Ai[xs[a + i].i +
+					    xs[a + j].i * n];
+			ca = a;
+			cb = b;
+		}
+		x[0] = xc;
+		for (iy = 0; iy < ny; iy++) {
+			if (s->dim == 2)
+				x[1] = s->g.y0 + (double)iy * s->g.dy;
+			for (i = 0; i < ns; i++)
+				Ks[i + iy * ns] = grf_kernel_eval(&s->k, s->xd +
+				    xs[a + i].i * s->dim, x, NULL);
+		}
+		cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, (int)ns,
+		    (int)ny, 1.0, Bs, (int)ns, Ks, (int)ns, 0.0, V, (int)ns);
+		for (iy = 0; iy < ny; iy++)
+			vs[iy] -= cblas_ddot((int)ns, Ks + iy * ns, 1, V + iy *
+			    ns, 1);
+	}
+out:
+	free(Ai);
+	free(Bs);
+	free(Ks);
+	free(V);
+	free(xs);
+	return rc;
+}
+
 int
 grf_sampler_std(const grf_sampler *s, double *out, rq_err *e)
 {
@@ -2346,6 +2451,14 @@ grf_sampler_std(const grf_sampler *s, double *out, rq_err *e)
 		for (i = 0; i < nf; i++) {
 			node_x(s, i, x);
 			v[i] = grf_kernel_eval(&s->k, x, x, NULL);
+		}
+		if (s->off && n) {
+			int rc = std_local(s, v, e);
+			if (rc) {
+				free(v);
+				return rc;
+			}
+			n = 0;   /* done */
 		}
 		/* var_i = k(x_i, x_i) - |L^-1 k_D(x_i)|^2, blocks of nodes */
 		if (n && !(B = malloc(n * STD_BLOCK * sizeof *B))) {

@@ -179,7 +179,9 @@ int grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e);
  * node order (a 1-D model's value repeated across y). */
 int grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e);
 /* Pointwise posterior standard deviation of z (with_noise: of y), as
- * grf_sampler_mean.  Cost O(N n^2) with n data. */
+ * grf_sampler_mean.  Cost O(N n^2) with n data; fft with data off the
+ * lattice O(n^3 + N s^2), s the data within the kernel's reach of a
+ * slice (the truncation below GRF_COND_TOL / 10 sigma2). */
 int grf_sampler_std(const grf_sampler *s, double *out, rq_err *e);
 
 /* Receives slice ix (ny values) of realization number k of a

@@ -21,7 +21,8 @@
  *   - data anywhere (issue 13): off the lattice, scattered, outside the
  *     region, for se (the cross-track rows and the 1-D interpolant),
  *     matern52 (2-D and 1-D), matern32 (1-D) on fft and ou, matern32,
- *     matern52 on stream: mean and std = the dense reference to 1e-8,
+ *     matern52 on stream: mean and std = the dense reference to 1e-8
+ *     (also on a 40 m profile, whose --std sums over the data in reach),
  *     1e4-draw moments, determinism, the frame's error bound <= 1e-10;
  *     data beyond the refinement limit now fft (it was dense);
  *   - the embedding's failure and --approx, nonstationary kernels, the
@@ -945,22 +946,25 @@ model_off2(grf_model *m, grf_kind kind, grf_grid *g, int rows)
 	g->nx = 5;
 }
 
-/* model_1d's profile with 7 data at 0.617 m steps from x = -0.31 (off
- * its 0.2 lattice, one before the grid and one beyond it). */
+/* model_1d's profile with n data at 0.617 m steps from x = -0.31 (off
+ * its 0.2 lattice, one before the grid and one beyond it); with n > 7
+ * the grid is 40 m long (201 nodes), many reaches of the kernel. */
 static void
-model_off1(grf_model *m, grf_kind kind, grf_grid *g)
+model_off1(grf_model *m, grf_kind kind, grf_grid *g, int n)
 {
-	double x[7], y[7];
+	double x[66], y[66];
 	int i;
 
 	model_1d(m, kind, g, 0);
 	free(m->data.x);
 	free(m->data.y);
-	for (i = 0; i < 7; i++) {
+	for (i = 0; i < n; i++) {
 		x[i] = -0.31 + 0.617 * i;
 		y[i] = cos(2.1 * x[i]) - 0.1 + 0.05 * x[i];
 	}
-	model_data(m, 7, x, y);
+	model_data(m, (size_t)n, x, y);
+	if (n > 7)
+		g->nx = 201;
 }
 
 /* The frame's conditioning_error_bound is there and within the goal. */
@@ -1002,6 +1006,10 @@ test_offlattice(void)
 		{ "1-D matern32, off and outside", GRF_M32, 2, GRF_METHOD_FFT,
 		    1, 1 },
 		{ "1-D se, off and outside", GRF_SE, 2, GRF_METHOD_FFT, 1, 2 },
+		{ "1-D se, 40 m (std over the data in reach)", GRF_SE, 3,
+		    GRF_METHOD_FFT, 1, 1 },
+		{ "1-D matern52, 40 m (std over the data in reach)", GRF_M52, 3,
+		    GRF_METHOD_FFT, 1, 1 },
 		{ "2-D ou, scattered and outside", GRF_OU, 0,
 		    GRF_METHOD_STREAM, 1, 2 },
 		{ "2-D ou, the paper's rows in miniature", GRF_OU, 1,
@@ -1022,8 +1030,8 @@ test_offlattice(void)
 		grf_sampler *s;
 		char what[128];
 
-		if (c[k].layout == 2)
-			model_off1(&m, c[k].kind, &g);
+		if (c[k].layout >= 2)
+			model_off1(&m, c[k].kind, &g, c[k].layout == 3 ? 66 : 7);
 		else
 			model_off2(&m, c[k].kind, &g, c[k].layout);
 		for (d = 0; d < m.dim; d++)
