@@ -343,6 +343,10 @@ main(int argc, char **argv)
 		}
 		if (mbd_vehicle_build(veh, rd, &vr, &s, &e) != RQ_OK)
 			die("%s: %s", vpath, e.msg);
+		if (mbd_vehicle_statics_failed(veh))
+			warn("warning: %s: %s: the vehicle settles instead "
+			    "(run.equilibrium = settle)", vpath,
+			    mbd_vehicle_statics_failed(veh));
 		o = mbd_system_opts(s);
 		mbd_vehicle_solver(veh, &o);
 		if (dt > 0)
@@ -426,6 +430,9 @@ main(int argc, char **argv)
 				kv_setf(&meta, NULL, "statics_iterations", "%d", si);
 				setd(&meta, "statics_residual", sr);
 			}
+			if (mbd_vehicle_statics_failed(veh))
+				kv_set(&meta, "statics_failed",
+				    mbd_vehicle_statics_failed(veh), NULL);
 		}
 		if (have_rinfo) {
 			kv_set(&meta, "road", rpath ? rpath : "<stdin>", NULL);

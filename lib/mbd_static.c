@@ -38,15 +38,18 @@
 #define MBD_STATIC_ROUNDOFF 1e4
 
 /* The residual at y, its largest force row |F| (fmax, N) and position
- * row (pmax, m) and the scaled worst of the two (1: converged); nonzero
- * when the residual is not finite. */
+ * row (pmax, m), the scaled worst of the two (1: converged) and the sum
+ * of squares of the scaled rows (merit, the line search's: Newton's step
+ * is a descent direction for it); nonzero when the residual is not
+ * finite. */
 static int
 measure(mbd_dae *d, double *y, double *yp, double *F, const long *row,
-    int m, long nforce, double W, double *fmax, double *pmax, double *worst)
+    int m, long nforce, double W, double *fmax, double *pmax, double *worst,
+    double *merit)
 {
 	int i;
 
-	*fmax = *pmax = 0;
+	*fmax = *pmax = *merit = 0;
 	if (mbd_dae_residual(d, 0, y, yp, F) != 0)
 		return -1;
 	for (i = 0; i < m; i++) {
@@ -56,9 +59,13 @@ measure(mbd_dae *d, double *y, double *yp, double *F, const long *row,
 		if (row[i] < nforce) {
 			if (a > *fmax)
 				*fmax = a;
-		} else if (a > *pmax) {
-			*pmax = a;
+			a /= W * MBD_STATIC_FTOL;
+		} else {
+			if (a > *pmax)
+				*pmax = a;
+			a /= MBD_STATIC_PHI;
 		}
+		*merit += a * a;
 	}
 	*worst = *fmax / (W * MBD_STATIC_FTOL) > *pmax / MBD_STATIC_PHI ?
 	    *fmax / (W * MBD_STATIC_FTOL) : *pmax / MBD_STATIC_PHI;
@@ -149,7 +156,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
 	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *ysave = NULL, W, moved,
-	    prev = HUGE_VAL, fmax, pmax, worst;
+	    prev = HUGE_VAL, fmax, pmax, worst, merit;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
 	mbd_dae *d = NULL;
@@ -223,7 +230,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
 	if (!(W > 0))
 		W = 1;
-	if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax, &worst)) {
+	if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax, &worst,
+	    &merit)) {
 		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
 		    "singular or not finite at the estimated pose");
 		goto out;
@@ -289,12 +297,14 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			ysave[j] = y[col[j]];
 		}
 		for (alpha = 1;; alpha *= 0.5) {
-			double wt;
+			double wt, mt;
 			for (j = 0; j < nc; j++)
 				y[col[j]] = ysave[j] + alpha * x[j];
+			/* Armijo's sufficient decrease of the merit */
 			if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax,
-			    &wt) == 0 && wt < worst) {
+			    &wt, &mt) == 0 && mt <= (1 - 2e-4 * alpha) * merit) {
 				worst = wt;
+				merit = mt;
 				break;
 			}
 			if (alpha < MBD_STATIC_MINSTEP && worst < MBD_STATIC_ROUNDOFF) {

@@ -90,6 +90,7 @@ struct mbd_vehicle {
 	int equil;            /* VH_STATICS or VH_SETTLE (run.equilibrium) */
 	int statics_iters;    /* of the last build */
 	double statics_resid;
+	char statics_failed[RQ_ERR_MSG]; /* why the settle took over, or "" */
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
@@ -542,6 +543,12 @@ double
 mbd_vehicle_settle(const mbd_vehicle *v)
 {
 	return v->equil == VH_SETTLE ? v->settle : 0;
+}
+
+const char *
+mbd_vehicle_statics_failed(const mbd_vehicle *v)
+{
+	return v->statics_failed[0] ? v->statics_failed : NULL;
 }
 
 const char *
@@ -1557,8 +1564,17 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		goto fail;
 	v->statics_iters = 0;
 	v->statics_resid = 0;
-	if (v->equil == VH_STATICS && (rc = vehicle_statics(v, s, e)) != RQ_OK)
-		goto fail;
+	if (v->equil == VH_STATICS && (rc = vehicle_statics(v, s, e)) != RQ_OK) {
+		/* Newton stalls where the contact is not smooth enough for it
+		 * (a raw scan's cobbles at 1 cm under a tire): the settle finds
+		 * the equilibrium dynamically instead, and says so */
+		if (rc != RQ_ECOMPUTE)
+			goto fail;
+		mbd_system_free(s);
+		snprintf(v->statics_failed, sizeof v->statics_failed, "%s", e->msg);
+		v->equil = VH_SETTLE;
+		return mbd_vehicle_build(v, rd, r, out, e);
+	}
 	*out = s;
 	return RQ_OK;
 fail:

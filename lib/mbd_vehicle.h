@@ -65,6 +65,11 @@ double mbd_vehicle_settle(const mbd_vehicle *v);
  * mbd_vehicle_build. */
 const char *mbd_vehicle_equilibrium(const mbd_vehicle *v, int *iters,
     double *resid);
+/* Why the statics of the last mbd_vehicle_build failed, when they did
+ * (NULL otherwise): the build then fell back to the settle
+ * (run.equilibrium = settle from then on), which mbd_vehicle_settle and
+ * mbd_vehicle_equilibrium report. */
+const char *mbd_vehicle_statics_failed(const mbd_vehicle *v);
 /* The settle's tolerances (run.settle_rtol, run.settle_atol): the settle
  * only has to reach the equilibrium, not to follow it accurately. */
 void mbd_vehicle_settle_tol(const mbd_vehicle *v, double *rtol, double *atol);
