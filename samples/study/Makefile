@@ -347,7 +347,7 @@ study-mile:
 $(OUT)/report.html: $(STUDY)/report.sh $(OUT)/numbers.csv $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS))) \
     $(if $(WITH_DENSITY),$(OUT)/density.csv)
 	env RUNS='$(RUNS)' SEED='$(SEED)' KERNELS='$(KERNELS)' FIGS='$(FIGS)' LOAD='$(LOAD)' ACCEL='$(ACCEL)' \
-	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K)' \
+	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K) -o model-K.grf $(MEAS)$(if $(filter best,$(KERNELS)),; best: $(call FIT,all) --table rank.csv -o model-best.grf $(MEAS))' \
 	    CMD_RUN='$(call SAMPLE,K,I) | $(DRIVE) -o runs/K/I.csv' \
 	    CMD_REDUCE='ens-stats --state shards/K/J.state runs/K/...; $(REDUCE) --per-run damage-K.csv -o stats-K.csv shards/K/*.state' \
 	    sh $(STUDY)/report.sh $(OUT) > $(TMP)/$(@F)
