@@ -216,13 +216,13 @@ $(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
 else ifeq ($(SCHEDULER),slurm)
 # A job array, task J making shard J (its runs one after another), then a
 # job merging the shards once every task succeeded; sbatch --wait returns
-# when it is done.
+# when it is done.  (MAKE_COMMAND, not MAKE: make -n must not submit.)
 $(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
 	@mkdir -p $(LOG)/slurm
 	j=$$(sbatch --parsable $(SBATCH) -J roaduq-study --array=1-$(words $(SHARDS)) \
-	    -o $(LOG)/slurm/task-%a.out --wrap '$(MAKE) -f $(SELF) SCHEDULER=local shard-task ID=$$SLURM_ARRAY_TASK_ID') && \
+	    -o $(LOG)/slurm/task-%a.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local shard-task ID=$$SLURM_ARRAY_TASK_ID') && \
 	sbatch --parsable --wait $(SBATCH) -J roaduq-merge --dependency=afterok:$$j --kill-on-invalid-dep=yes \
-	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)'
+	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)'
 else
 $(error SCHEDULER = $(SCHEDULER): local, parallel or slurm)
 endif
