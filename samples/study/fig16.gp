@@ -4,13 +4,13 @@
 # (mean -+ 1.96 sd, grf-sample --std --with-noise), one panel per kernel,
 # with the held-out RMSE and coverage of all unmeasured nodes.
 nk = words(kernels)
-height = 260 * nk + 80
+height = 340 * nk + 80
 load study.'/style.gp'
 if (!exists('yline')) yline = 0.6096
 num(name) = system("awk -F, '$1 == \"".name."\" { print $2 }' ".dir."/numbers.csv")
 set multiplot layout nk,1 title sprintf("Fig. 16 - the learned models against the scan at y = %g m (held out)", yline)
 set xlabel 'longitudinal position x (m)'
-set key below horizontal maxrows 1
+set key below horizontal maxrows 1 nobox
 set ylabel 'elevation z (m)'
 
 do for [i = 1:nk] {
