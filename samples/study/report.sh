@@ -79,9 +79,14 @@ fig fig16 "The learned models against the dense scan on the nodes the measuremen
 fig fig17 "Displacement PSD (Hann-windowed periodogram, one-sided, m<sup>3</sup>) of the first ten posterior roads of each kernel along both wheel tracks, against the scan's on the same lines, with the ISO 8608 class limits (dotted; classes A-H)."
 if [ -f "$out/density.csv" ] && has fig18; then
 	fig fig18 "Is the measured grid fine enough? (the paper's section 3.5) The mean width over the run of the pointwise 2.5-97.5 percentile band of $LOAD against the measurement spacing (<a href=\"density.csv\">density.csv</a>)."
-	echo '<table><tr><th>measurement</th><th>spacing along x (m)</th><th>slices</th><th>band width (N)</th><th>CI of the mean width (N)</th></tr>'
-	awk -F, 'NR > 1 { printf "<tr><td>%s</td><td>%s</td><td>%s</td><td>%.1f</td><td>%.1f</td></tr>\n", $1, $2, $3, $4, $5 }' "$out/density.csv"
+	echo '<table><tr><th>measurement</th><th>spacing along x (m)</th><th>slices</th><th>band width (N)</th><th>CI of the mean width (N)</th><th>fitted &ell;<sub>x</sub>, &ell;<sub>y</sub> (m)</th><th>nugget (m<sup>2</sup>)</th></tr>'
+	awk -F, 'NR > 1 { print $1, $2, $3, $4, $5 }' "$out/density.csv" | while read -r v dx ns wp wc; do
+		m=$(ls "$out/density/$v"/model-*.grf | head -n 1)
+		printf '<tr><td>%s</td><td>%s</td><td>%s</td><td>%.1f</td><td>%.1f</td><td>%s</td><td>%.4g</td></tr>\n' "$v" "$dx" "$ns" "$wp" "$wc" \
+		    "$(sed -n 's/^# ell = //p' "$m" | awk -F, '{ printf "%.4g, %.4g", $1, $2 }')" "$(sed -n 's/^# nugget = //p' "$m")"
+	done
 	echo '</table>'
+	echo '<p>A measurement much coarser than the road'"'"'s correlation length cannot tell its roughness from measurement noise: the fit puts it into the nugget, the posterior surfaces (drawn without the nugget) come out smooth, and the band shrinks instead of widening.  Read a narrow band from a coarse measurement as a warning, not as certainty.</p>'
 fi
 
 cat <<EOT
