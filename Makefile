@@ -10,13 +10,14 @@ SAN     ?= 0
 WERROR  ?= 1
 
 # Debian packages the build needs; the peers the tests compare with and
-# the tools some tests use (groff: man pages, clang: fuzzing, time: bench).
+# the tools some tests use (groff: man pages, clang: fuzzing, time: bench,
+# valgrind: make memcheck).
 DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
             librandom123-dev
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
             r-cran-randomfields groff-base clang time gnuplot-nox parallel \
-            slurm-wlm munge
+            slurm-wlm munge valgrind libsimbody-dev g++
 
 ifeq ($(SAN),1)
 O       = build/san
@@ -61,8 +62,8 @@ MAN5    = $(wildcard man/man5/*.5)
 # man pages with the common options spliced in
 MANOUT  = $(patsubst man/%,$(O)/man/%,$(MAN1) $(MAN5))
 
-.PHONY: all check unit man demo bench fuzz install uninstall clean deps \
-        deps-peers depcheck study study-density
+.PHONY: all check unit man demo bench fuzz memcheck install uninstall clean \
+        deps deps-peers depcheck study study-density
 .SUFFIXES:
 
 all: $(addprefix $(BIN)/,$(PROGS))
@@ -94,20 +95,72 @@ $(O)/bench/%: bench/%.c $(O)/libroaduq.a
 
 unit: $(addprefix $(O)/tests/,$(UNITS))
 
-# libFuzzer target over every road reader and writer (needs clang).
+# libFuzzer targets, one per parser: tests/fuzz/fuzz_<parser>.c, seeds in
+# tests/fuzz/corpus/<parser>/ (needs clang).  The library is built once
+# with the fuzzer's instrumentation, each target linked against it.
 FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 60
-$(O)/fuzz/fuzz_road: tests/fuzz/fuzz_road.c $(LIBSRC) $(wildcard lib/*.h)
-	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
-	    -DRQ_VERSION='"$(VERSION)"' -Ilib -I/usr/include/suitesparse \
-	    -fsanitize=fuzzer,address,undefined $< $(LIBSRC) $(LIBS) -o $@
+FUZZ_FLAGS = -max_len=8192 -timeout=30
+FUZZERS  = $(patsubst tests/fuzz/%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_SAN = -fsanitize=address,undefined -fno-sanitize-recover=undefined
+FUZZ_CFLAGS = -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
+              -DRQ_VERSION='"$(VERSION)"' -Ilib -I/usr/include/suitesparse \
+              $(PKG_CFLAGS) $(FUZZ_SAN)
 
-fuzz: $(O)/fuzz/fuzz_road
-	@mkdir -p $(O)/fuzz/corpus
-	cp tests/fuzz/corpus/* $(O)/fuzz/corpus/
-	$(O)/fuzz/fuzz_road -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
-	    $(O)/fuzz/corpus
+$(O)/fuzz/lib/%.o: lib/%.c $(wildcard lib/*.h) tests/fuzz/nocov.txt
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link \
+	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
+
+$(O)/fuzz/libroaduq.a: $(patsubst lib/%.c,$(O)/fuzz/lib/%.o,$(LIBSRC))
+	@rm -f $@
+	ar rcs $@ $^
+
+$(O)/fuzz/%: tests/fuzz/%.c $(wildcard tests/fuzz/*.h) $(O)/fuzz/libroaduq.a
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Wall -Wextra -fsanitize=fuzzer $< \
+	    $(O)/fuzz/libroaduq.a $(LIBS) -o $@
+
+# every target for FUZZ_SECONDS, one after another, each from its seeds
+# (copied: libFuzzer adds what it finds to the corpus directory)
+fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
+	@set -e; for f in $(FUZZERS); do \
+	    c=$(O)/fuzz/corpus/$${f#fuzz_}; mkdir -p $$c; \
+	    cp tests/fuzz/corpus/$${f#fuzz_}/* $$c/; \
+	    echo "== $$f ($(FUZZ_SECONDS) s)"; \
+	    $(O)/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) \
+	        -artifact_prefix=$(O)/fuzz/$$f- $$c; \
+	done
+
+# valgrind memcheck over the CLI tests: every program is run through a
+# wrapper (in $(O)/memcheck/bin, first on PATH) that logs valgrind's
+# reports to $(O)/memcheck/log; the unit tests and the fuzz run are left
+# out (RQ_UNIT, RQ_FUZZ point nowhere).  Any report fails the target.
+# MEMCHECK_LIGHT=1 (the default, and CI's) runs the scripts of
+# MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their
+# hundreds of fits and vehicle runs would take hours of CPU; every
+# program still runs under valgrind in the other scripts.
+# MEMCHECK_LIGHT=0 runs everything under valgrind.
+MEMCHECK_LIGHT ?= 1
+MEMCHECK_HEAVY = grf-fit mbd-vehicle
+VALGRIND = valgrind -q --error-exitcode=99 --leak-check=full \
+           --errors-for-leak-kinds=definite --show-leak-kinds=definite
+memcheck: all unit man $(addprefix $(O)/bench/,$(BENCHES))
+	@rm -rf $(O)/memcheck && mkdir -p $(O)/memcheck/bin $(O)/memcheck/log
+	@for p in $(PROGS); do \
+	    { echo '#!/bin/sh'; \
+	      echo ': "$${OPENBLAS_NUM_THREADS:=1}"; export OPENBLAS_NUM_THREADS'; \
+	      echo 'exec $(VALGRIND) --log-file=$(CURDIR)/$(O)/memcheck/log/'"$$p"'.%p \'; \
+	      echo '    $(CURDIR)/$(BIN)/'"$$p"' "$$@"'; } > $(O)/memcheck/bin/$$p; \
+	    chmod +x $(O)/memcheck/bin/$$p; done
+	@RQ_BIN=$(O)/memcheck/bin RQ_UNIT=$(O)/memcheck/log RQ_BENCH=$(O)/bench \
+	    RQ_SAN=0 RQ_MAN=$(O)/man RQ_FUZZ=$(O)/memcheck/log \
+	    RQ_LIGHT=$(MEMCHECK_LIGHT) RQ_HEAVY="$(MEMCHECK_HEAVY)" \
+	    RQ_NATIVE=$(CURDIR)/$(BIN) sh tests/run.sh
+	@n=$$(find $(O)/memcheck/log -type f -size +0 | wc -l); \
+	echo "memcheck: $$(ls $(O)/memcheck/log | wc -l) runs under valgrind, $$n with a report"; \
+	if [ "$$n" -gt 0 ]; then \
+	    find $(O)/memcheck/log -type f -size +0 -exec sh -c \
+	        'echo "== $$1"; head -n 40 "$$1"' sh {} \; ; exit 1; fi
 
 man: $(MANOUT)
 
@@ -146,7 +199,7 @@ check:
 	@$(MAKE) --no-print-directory depcheck
 	@$(MAKE) --no-print-directory all unit man \
 	    $(addprefix $(O)/bench/,$(BENCHES)) \
-	    $(if $(shell command -v $(FUZZ_CC)),$(O)/fuzz/fuzz_road)
+	    $(if $(shell command -v $(FUZZ_CC)),$(addprefix $(O)/fuzz/,$(FUZZERS)))
 	@RQ_BIN=$(BIN) RQ_UNIT=$(O)/tests RQ_BENCH=$(O)/bench RQ_SAN=$(SAN) \
 	    RQ_MAN=$(O)/man RQ_FUZZ=$(O)/fuzz sh tests/run.sh
 

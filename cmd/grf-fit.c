@@ -83,6 +83,7 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	long cx, cy, cz;
 	size_t cap = 0;
 	const char *u;
+	int rc;
 
 	if (csvio_reader_open(&r, fp, name, e) != RQ_OK)
 		die_err(e);
@@ -96,7 +97,7 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	d->x = NULL;
 	d->y = NULL;
 	*lines = NULL;
-	while (csvio_next(r, e) == 1) {
+	while ((rc = csvio_next(r, e)) == 1) {
 		size_t n = d->n;
 		if (n == cap) {
 			cap = cap ? 2 * cap : 1024;
@@ -112,8 +113,10 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 		(*lines)[n] = csvio_line(r);
 		d->n++;
 	}
-	if (e->code < 0)
+	if (rc < 0) /* e is set only on an error */
 		die_err(e);
+	if (d->n == 0)
+		die("%s: no data rows", name);
 	u = kv_get(csvio_meta(r), "units");
 	*unit = unit_opt > 0 ? unit_opt : (u && strcmp(u, "ft") == 0) ? FT : 1;
 	if (u && strcmp(u, "ft") != 0 && strcmp(u, "m") != 0)
@@ -126,6 +129,35 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 			d->y[i] *= *unit;
 	}
 	csvio_reader_free(r);
+}
+
+/* RQ_EARG with the estimate in e if a dense fit of kind would not fit
+ * in physical memory: 8 n^2 bytes for each thread's covariance, and for
+ * the Fisher information a derivative matrix per kernel parameter and
+ * one per estimated parameter (grf_lik.c); else 0.  Checked before any
+ * fitting.  The Kronecker path on gridded data needs only the grid's
+ * factors. */
+static int
+memory_refusal(const grf_data *d, grf_kind kind, const grf_fit_opts *o,
+    rq_err *e)
+{
+	long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+	size_t nx, ny;
+	grf_kernel k;
+	double need, have = (double)pages * (double)psz;
+
+	if (pages <= 0 || psz <= 0 || grf_kernel_init(&k, kind, d->dim) != 0 ||
+	    (o->path != GRF_PATH_DENSE && grf_kernel_separable(kind) &&
+	    grf_data_grid(d, &nx, &ny)))
+		return 0;
+	need = 8.0 * (double)d->n * (double)d->n * (o->threads + 2 * k.np +
+	    (o->est_nugget ? 1 : 0));
+	if (need <= have)
+		return 0;
+	return rq_err_set(e, RQ_EARG, "%s: %zu points on the dense path need "
+	    "about %.1f GiB, more than the %.1f GiB of memory; use gridded data "
+	    "with a separable kernel or fewer points", grf_kind_name(kind),
+	    d->n, need / (1 << 30), have / (1 << 30));
 }
 
 struct ranked {
@@ -314,11 +346,14 @@ main(int argc, char **argv)
 		    cli_in_name(in_path), merged);
 	free(lines);
 
+	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
+		die_err(&e);
 	if (all) {
 		for (i = 0; i < GRF_NKINDS; i++) {
 			rk[nk].kind = (grf_kind)i;
 			o.kind = (grf_kind)i;
-			rk[nk].ok = grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
+			rk[nk].ok = memory_refusal(&d, o.kind, &o, &e) == 0 &&
+			    grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
 			if (!rk[nk].ok)
 				snprintf(rk[nk].err, sizeof rk[nk].err, "%.255s", e.msg);
 			else if (best < 0 || criterion(&rk[nk].fit, sel) <

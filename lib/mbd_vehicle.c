@@ -50,7 +50,7 @@ typedef struct vh_axle {
 	double spring_l0, spring_x[VH_MAXTAB], spring_f[VH_MAXTAB];
 	int spring_n, spring_fn;
 	double spring_scale, spring_min, spring_max, stop_k;
-	double shock_comp, shock_reb, shock_scale;
+	double shock_comp, shock_reb, shock_scale, shock_round;
 	double bk, bc, bkr, bcr;
 	double m_belt, J_belt[3], belt_k[3], belt_c[3], belt_kr[3], belt_cr[3];
 	tire_params tire;
@@ -68,6 +68,7 @@ typedef struct vh_driver {
 	double speed, lateral;
 	double kp, ki, tmax;
 	double kp_s, ki_s, t_fast;  /* the settle's speed loop, until t_fast */
+	int at_rest;                /* the statics: no drive torque */
 	double ky, kpsi, servo_k, servo_c, travel;
 	double rack0[3];   /* rack CoM relative to the chassis CoM, chassis axes */
 } vh_driver;
@@ -86,12 +87,16 @@ struct mbd_vehicle {
 	vh_driver drv;
 	double settle, settle_rtol, settle_atol, rtol, atol, vatol_scale, dt_out,
 	    h_max;
+	int equil;            /* VH_STATICS or VH_SETTLE (run.equilibrium) */
+	int statics_iters;    /* of the last build */
+	double statics_resid;
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
 };
 
 enum { P_NUM, P_VEC, P_TAB, P_INT };
+enum { VH_STATICS, VH_SETTLE };
 
 typedef struct vh_param {
 	char key[48];
@@ -159,6 +164,7 @@ axle_params(vh_tab *t, const char *pre, vh_axle *a)
 	padd(t, pre, "spring.stop_stiffness", P_NUM, 1, &a->stop_k, NULL, 1);
 	padd(t, pre, "shock.compression", P_NUM, 1, &a->shock_comp, NULL, 1);
 	padd(t, pre, "shock.rebound", P_NUM, 1, &a->shock_reb, NULL, 1);
+	padd(t, pre, "shock.round", P_NUM, 1, &a->shock_round, NULL, 0);
 	padd(t, pre, "shock.scale", P_NUM, 1, &a->shock_scale, NULL, 0);
 	padd(t, pre, "bushing.k", P_NUM, 1, &a->bk, NULL, 1);
 	padd(t, pre, "bushing.c", P_NUM, 1, &a->bc, NULL, 1);
@@ -253,6 +259,16 @@ set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
 				    key, te.msg);
 		return RQ_OK;
 	}
+	if (!strcmp(key, "run.equilibrium")) {
+		if (!strcmp(val, "statics"))
+			v->equil = VH_STATICS;
+		else if (!strcmp(val, "settle"))
+			v->equil = VH_SETTLE;
+		else
+			return rq_err_set(e, RQ_EDATA, "%s: key '%s': statics or "
+			    "settle expected, got '%s'", where, key, val);
+		return RQ_OK;
+	}
 	for (k = 0; k < t->n; k++)
 		if (strcmp(t->p[k].key, key) == 0)
 			break;
@@ -294,6 +310,7 @@ axle_defaults(vh_axle *a)
 {
 	a->spring_scale = 1;
 	a->shock_scale = 1;
+	a->shock_round = 0.05;
 	tire_params_default(&a->tire);
 }
 
@@ -307,7 +324,10 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 			return rq_err_set(e, RQ_EDATA, "%s: missing key '%s'", name,
 			    t->p[k].key);
 	if (!(v->m_chassis > 0) || !(v->m_rack > 0))
-		return rq_err_set(e, RQ_EDATA, "%s: masses must be positive", name);
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': a mass must be "
+		    "positive, got %g", name, v->m_chassis > 0 ?
+		    "steering.rack.mass" : "chassis.mass", v->m_chassis > 0 ?
+		    v->m_rack : v->m_chassis);
 	for (a = 0; a < 2; a++) {
 		vh_axle *x = &v->ax[a];
 		const char *an = a ? "rear" : "front";
@@ -326,10 +346,11 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 		if (!(x->spring_l0 > 0) || !(x->spring_min < x->spring_max) ||
 		    !(x->stop_k >= 0) || !(x->spring_scale > 0) ||
 		    !(x->shock_scale >= 0) || !(x->shock_comp >= 0) ||
-		    !(x->shock_reb >= 0))
+		    !(x->shock_reb >= 0) || !(x->shock_round >= 0 &&
+		    x->shock_round < 1))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: spring or shock "
 			    "parameters out of range (free_length > 0, min_length < "
-			    "max_length, scales > 0)", name, an);
+			    "max_length, scales > 0, 0 <= shock.round < 1)", name, an);
 		if (!(x->bk > 0) || !(x->bc >= 0) || !(x->bkr >= 0) ||
 		    !(x->bcr >= 0))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: bushing parameters "
@@ -520,7 +541,15 @@ mbd_vehicle_free(mbd_vehicle *v)
 double
 mbd_vehicle_settle(const mbd_vehicle *v)
 {
-	return v->settle;
+	return v->equil == VH_SETTLE ? v->settle : 0;
+}
+
+const char *
+mbd_vehicle_equilibrium(const mbd_vehicle *v, int *iters, double *resid)
+{
+	*iters = v->statics_iters;
+	*resid = v->statics_resid;
+	return v->equil == VH_SETTLE ? "settle" : "statics";
 }
 
 void
@@ -625,6 +654,13 @@ drive_fn(void *ctx, double t, const mbd_ubody *b, const double *s,
 	double vx, T, ax[3], kp = d->kp, ki = d->ki;
 	int k, i;
 
+	if (d->at_rest) {
+		/* the statics: the vehicle at rest, not driven */
+		sdot[0] = 0;
+		if (out)
+			out[0] = out[1] = 0;
+		return 0;
+	}
 	if (t < d->t_fast) {
 		kp = d->kp_s;
 		ki = d->ki_s;
@@ -789,9 +825,13 @@ spring_tension(const vh_axle *a, double x)
 	return f;
 }
 
-/* The spring's force-deflection curve (tension against l - l0) at the
- * table's points and the stops' corners: spring_tension exactly, as the
- * curve is linear between them. */
+/* The spring's force-deflection curve (tension against l - l0) through
+ * the table's points and the stops' corners (spring_tension there),
+ * interpolated by monotone cubics (pchip, C1): the table samples a smooth
+ * curve, and its linear interpolant put a kink in the spring force every
+ * 2 cm of travel and at each stop, which a rough road crosses all the
+ * time (each kink an error-test failure; BENCHMARKS.md).  The static-pose
+ * estimate uses the linear interpolant; the statics solve the curve. */
 static void
 w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 {
@@ -816,13 +856,27 @@ w_spring_curve(vh_w *w, const char *name, const vh_axle *a)
 		if (j == 0 || x[i] > x[j - 1])
 			x[j++] = x[i];
 	n = j;
-	fprintf(w->fp, "[curve %s]\nx =", name);
+	fprintf(w->fp, "[curve %s]\ninterp = pchip\nx =", name);
 	for (i = 0; i < n; i++)
 		fprintf(w->fp, " %.17g", x[i]);
 	fprintf(w->fp, "\ny =");
 	for (i = 0; i < n; i++)
 		fprintf(w->fp, " %.17g", spring_tension(a, x[i]));
 	fprintf(w->fp, "\n");
+}
+
+/* The shock's tension at the rate v of its length: (cr + cc)/2 v +
+ * (cr - cc)/2 v tanh(v / vr), the rebound rate cr for v > 0, the
+ * compression rate cc for v < 0, the corner between them rounded over
+ * |v| ~ vr (the largest change 0.14 (cr - cc) vr, at |v| = 0.64 vr; 7e-4
+ * of (cr - cc)/2 v at 4 vr), tabulated at 2 VH_SHOCK_NK + 1 points over
+ * +-VH_SHOCK_SPAN vr and at +-1 m/s for a monotone cubic. */
+#define VH_SHOCK_NK 10
+#define VH_SHOCK_SPAN 4.0
+static double
+shock_force(double cc, double cr, double vr, double v)
+{
+	return 0.5 * (cr + cc) * v + 0.5 * (cr - cc) * v * tanh(v / vr);
 }
 
 /* ---- the static pose estimate ---------------------------------------------
@@ -1249,7 +1303,7 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 	/* chassis frame: the front axle at x = start - V settle, the design
 	 * wheel centres at the loaded radius above the road */
 	defl = mbd_vehicle_mass(v) * VH_G / 4 / f->tire.cz;
-	w.C[0] = r->start - f->loc[0] - r->speed * v->settle;
+	w.C[0] = r->start - f->loc[0] - r->speed * mbd_vehicle_settle(v);
 	w.C[1] = r->lateral;
 	for (a = 0; a < 4; a++)
 		corner_static(v, a, &ps[a]);
@@ -1263,10 +1317,30 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 		char nm[32];
 		snprintf(nm, sizeof nm, "%s_spring_k", a ? "rear" : "front");
 		w_spring_curve(&w, nm, x);
-		/* the shock: tension = rate * l' (compression rate for l' < 0) */
-		fprintf(w.fp, "[curve %s_shock_c]\nx = -1 0 1\ny = %.17g 0 %.17g\n",
-		    a ? "rear" : "front", -x->shock_comp * x->shock_scale,
-		    x->shock_reb * x->shock_scale);
+		/* the shock: tension = rate * l' (compression rate for l' < 0),
+		 * the corner at l' = 0 rounded over +-shock.round by monotone
+		 * cubics (the lines stay lines beyond: pchip keeps collinear
+		 * knots' slopes); a kink there cost an error-test failure at
+		 * every reversal of the shock */
+		if (x->shock_round > 0) {
+			double cc = x->shock_comp * x->shock_scale, cr = x->shock_reb *
+			    x->shock_scale, vr = x->shock_round;
+			int k;
+			fprintf(w.fp, "[curve %s_shock_c]\ninterp = pchip\nx = -1",
+			    a ? "rear" : "front");
+			for (k = -VH_SHOCK_NK; k <= VH_SHOCK_NK; k++)
+				fprintf(w.fp, " %.17g", VH_SHOCK_SPAN * vr * k / VH_SHOCK_NK);
+			fprintf(w.fp, " 1\ny = %.17g", shock_force(cc, cr, vr, -1));
+			for (k = -VH_SHOCK_NK; k <= VH_SHOCK_NK; k++)
+				fprintf(w.fp, " %.17g", shock_force(cc, cr, vr,
+				    VH_SHOCK_SPAN * vr * k / VH_SHOCK_NK));
+			fprintf(w.fp, " %.17g\n", shock_force(cc, cr, vr, 1));
+		} else {
+			fprintf(w.fp, "[curve %s_shock_c]\nx = -1 0 1\n"
+			    "y = %.17g 0 %.17g\n", a ? "rear" : "front",
+			    -x->shock_comp * x->shock_scale,
+			    x->shock_reb * x->shock_scale);
+		}
 	}
 	w_chassis(&w, v, cg);
 	/* the rack's inner tie-rod points: the front tierod.chassis points */
@@ -1301,6 +1375,35 @@ alias(mbd_system *s, const char *a, const char *t, rq_err *e)
 	return mbd_system_alias(s, a, t, e);
 }
 
+/* The static equilibrium on the road (mbd_system_statics), the
+ * vehicle at rest and not driven, from the estimated pose of
+ * corner_static: the chassis free in height, pitch and roll, its
+ * position along and across the road and its yaw held (their balance
+ * rows left out: at rest only the tread forces of rolling would hold a
+ * chassis on a sloped patch), and each wheel's spin free (the drive
+ * torque is off).  The velocities stay those of the run. */
+static int
+vehicle_statics(mbd_vehicle *v, mbd_system *s, rq_err *e)
+{
+	int fr[7][2], c, rc;
+	char nm[32];
+
+	fr[0][0] = fr[1][0] = fr[2][0] = mbd_body_find(s, "chassis");
+	fr[0][1] = 0;
+	fr[1][1] = 1;
+	fr[2][1] = 5;
+	for (c = 0; c < 4; c++) {
+		snprintf(nm, sizeof nm, "%s_wheel", cname[c]);
+		fr[3 + c][0] = mbd_body_find(s, nm);
+		fr[3 + c][1] = 4;   /* the spin axis, body y */
+	}
+	v->drv.at_rest = 1;
+	rc = mbd_system_statics(s, (const int (*)[2])fr, 7, &v->statics_iters,
+	    &v->statics_resid, e);
+	v->drv.at_rest = 0;
+	return rc;
+}
+
 int
 mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
     mbd_system **out, rq_err *e)
@@ -1323,9 +1426,23 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 	for (k = 0; k < 2; k++)
 		if (r->contact >= 0)
 			v->ax[k].tire.contact = r->contact;
-	/* the road height where the front axle starts the settle */
-	road_eval(rd, r->start - r->speed * v->settle, r->lateral, &zr, &dx,
+	/* the road height where the front axle starts the settle; for the
+	 * statics the lowest of the four wheels' (so that every tire
+	 * starts on the road: a tire in the air has no stiffness for
+	 * Newton to see, and a rough road lifts one by centimetres) */
+	road_eval(rd, r->start - r->speed * mbd_vehicle_settle(v), r->lateral,
+	    &zr, &dx,
 	    &dy, &mu);
+	if (v->equil != VH_SETTLE)
+		for (c = 0; c < 4; c++) {
+			const vh_axle *x = &v->ax[c / 2];
+			double zc;
+			road_eval(rd, r->start - v->ax[0].loc[0] - v->ax[0].spindle[0] +
+			    x->loc[0] + x->spindle[0], r->lateral + (c % 2 ? -1 : 1) *
+			    (x->loc[1] + x->spindle[1]), &zc, &dx, &dy, &mu);
+			if (zc < zr)
+				zr = zc;
+		}
 	if (build_text(v, r, zr, &mb) != 0) {
 		free(mb.p);
 		return rq_err_set(e, RQ_ENOMEM, "out of memory");
@@ -1367,7 +1484,8 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		const char *sb[2] = { "chassis", "rack" };
 		const char *sout[3] = { "force", "travel", "command" };
 		/* the integral term starts at the steady torque estimate, the
-		 * rolling resistance rr W r_s of the four tires (P control
+		 * rolling resistance rr W r_s of the four tires at the speed
+		 * (smoothed through standstill as the tire's own; P control
 		 * alone: none); during the first three quarters of the settle
 		 * the loop is critically damped at VH_SETTLE_OMEGA (the
 		 * vehicle's mass on the rolling radius, the wheels' spin
@@ -1375,13 +1493,14 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		 * died out when the output starts */
 		const tire_params *tp = &v->ax[0].tire;
 		double W = mbd_vehicle_mass(v) * VH_G, rs = tp->r0 - W / 4 / tp->cz;
-		double z0 = v->drv.ki > 0 ? tp->rr * W * rs : 0, Mr = W / VH_G * rs;
+		double z0 = v->drv.ki > 0 ? tp->rr * W * rs * tire_rr_factor(r->speed) :
+		    0, Mr = W / VH_G * rs;
 		for (k = 0; k < 2; k++)
 			Mr += 2 * (v->ax[k].J_spindle[1] + v->ax[k].J_wheel[1]) / rs;
 		v->drv.kp_s = 2 * VH_SETTLE_OMEGA * Mr;
 		v->drv.ki_s = v->drv.ki > 0 ? VH_SETTLE_OMEGA * VH_SETTLE_OMEGA * Mr :
 		    0;
-		v->drv.t_fast = 0.75 * v->settle;
+		v->drv.t_fast = 0.75 * mbd_vehicle_settle(v);
 		if ((rc = mbd_system_add_user(s, "driver", db, 9, 1, &z0, 2, dout,
 		    drive_fn, &v->drv, e)) != RQ_OK)
 			goto fail;
@@ -1436,9 +1555,135 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 	    (rc = alias(s, "rack_force", "steer.force", e)) != RQ_OK ||
 	    (rc = alias(s, "rack_travel", "steer.travel", e)) != RQ_OK)
 		goto fail;
+	v->statics_iters = 0;
+	v->statics_resid = 0;
+	if (v->equil == VH_STATICS && (rc = vehicle_statics(v, s, e)) != RQ_OK)
+		goto fail;
 	*out = s;
 	return RQ_OK;
 fail:
 	mbd_system_free(s);
 	return rc;
+}
+
+/* ---- the tires on the road grid (mbd-run --off-road) ---------------------- */
+
+/* --start's default lies this far past the first x at which the nominal
+ * pose has every tire's contact on the grid, m: the start pose (the
+ * statics', or the settle's end) lies within a centimetre of the nominal
+ * one (the HMMWV's contacts 0.7 cm ahead of the design wheel centres). */
+#define VH_START_SLACK 0.05
+
+/* The nominal contact box of corner c: the wheel upright at its design
+ * centre with the front axle at x = xf on the path y = lateral. */
+static int
+nominal_box(const mbd_vehicle *v, int c, double xf, double lateral,
+    double box[4])
+{
+	const vh_axle *x = &v->ax[c / 2];
+	tire_in in = { .A = { 1, 0, 0, 0, 1, 0, 0, 0, 1 } };
+	double P[3];
+
+	apt(x, x->spindle, c % 2 ? -1 : 1, P);
+	in.c[0] = xf - v->ax[0].loc[0] + P[0];
+	in.c[1] = lateral + P[1];
+	in.c[2] = x->tire.r0;
+	return tire_footprint(&x->tire, &in, box);
+}
+
+/* The message for corner c's contact box off the grid (where: ROAD_*). */
+static int
+offroad_msg(int c, int where, const double *box, const road *rd, rq_err *e)
+{
+	double g[4];
+	const char *dir, *edge;
+	double at;
+
+	road_bounds(rd, &g[0], &g[1], &g[2], &g[3]);
+	if (where & ROAD_AHEAD)
+		dir = "ahead", edge = "ends at x", at = g[1];
+	else if (where & ROAD_BEHIND)
+		dir = "behind", edge = "begins at x", at = g[0];
+	else if (where & ROAD_LEFT)
+		dir = "to the left", edge = "ends at y", at = g[3];
+	else
+		dir = "to the right", edge = "begins at y", at = g[2];
+	rq_err_set(e, RQ_EDATA, "the %s tire's contact (x %.6g .. %.6g m, y "
+	    "%.6g .. %.6g m) leaves the road %s: the grid %s = %.6g m",
+	    cname[c], box[0], box[1], box[2], box[3], dir, edge, at);
+	return where;
+}
+
+double
+mbd_vehicle_start_default(const mbd_vehicle *v, const road *rd)
+{
+	double xmin, xmax, ymin, ymax, box[4], reach = 0;
+	int c;
+
+	road_bounds(rd, &xmin, &xmax, &ymin, &ymax);
+	if (!isfinite(xmin))
+		return 0;
+	for (c = 0; c < 4; c++)
+		if (nominal_box(v, c, 0, 0, box) == 0 && -box[0] > reach)
+			reach = -box[0];
+	return xmin + reach + VH_START_SLACK;
+}
+
+int
+mbd_vehicle_path_check(const mbd_vehicle *v, const road *rd,
+    const mbd_vehicle_run *r, double t_run, rq_err *e)
+{
+	double box[4];
+	int end, c, w;
+
+	for (end = 0; end < 2; end++)
+		for (c = 0; c < 4; c++) {
+			double xf = r->start + (end ? r->speed * t_run : 0);
+
+			if (nominal_box(v, c, xf, r->lateral, box) == 0 &&
+			    (w = road_outside(rd, box)) != 0) {
+				double b0[4], g[4], t_off = 0;
+
+				/* ahead at the end: when the front of the box
+				 * passes the grid's end, at the speed */
+				road_bounds(rd, &g[0], &g[1], &g[2], &g[3]);
+				if (end && w == ROAD_AHEAD && nominal_box(v, c,
+				    r->start, r->lateral, b0) == 0 && r->speed > 0)
+					t_off = (g[1] - b0[1]) / r->speed;
+				offroad_msg(c, w, box, rd, e);
+				if (end)
+					rq_err_prefix(e, "on the nominal path, from t "
+					    "= %.6g s on; at t = %.6g s, the end, ",
+					    t_off, t_run);
+				else
+					rq_err_prefix(e, "on the nominal path at t = 0,"
+					    " the start, ");
+				return w;
+			}
+		}
+	return 0;
+}
+
+int
+mbd_vehicle_road_check(const mbd_vehicle *v, const mbd_system *s,
+    const mbd_sim *sim, rq_err *e)
+{
+	double box[4];
+	char nm[32];
+	int c, w;
+
+	for (c = 0; c < 4; c++) {
+		mbd_ubody b;
+		tire_in in = { .c = { 0 } };
+
+		snprintf(nm, sizeof nm, "%s_belt", cname[c]);
+		if (mbd_sim_body(sim, mbd_body_find(s, nm), &b) != RQ_OK)
+			continue;
+		v3_copy(in.c, b.r);
+		memcpy(in.A, b.A, sizeof in.A);
+		if (tire_footprint(&v->ax[c / 2].tire, &in, box) == 0 &&
+		    (w = road_outside(v->tctx[c].rd, box)) != 0)
+			return offroad_msg(c, w, box, v->tctx[c].rd, e);
+	}
+	return 0;
 }
