@@ -46,13 +46,15 @@ FIT_ALL  ?= --restarts 1 --profile no
 RUNS     ?= 200
 # grf-sample's master seed: realization i of every kernel shares its white noise
 SEED     ?= 1
-# the road grid -R xmin/xmax/ymin/ymax (m).  It covers the whole drive:
-# the rear axle (3.378 m behind the front) at the start of the 1.5 s settle
-# at SPEED (15 m before START), to 1 m past START + DISTANCE, and +-1.22 m
-# across.  Its lattice x0 + i dx, y0 + j dy contains every datum (x0 = 730
-# - 764 dx, y0 = -1.2192), since grf-sample's fft conditions exactly only
-# on data on the lattice (or on it refined by small factors; issue 13).
-GRID_R   ?= 710.5944/740.9982/-1.2192/1.2192
+# the road grid -R xmin/xmax/ymin/ymax (m).  It covers the whole drive
+# (mbd-run refuses a tire off the grid): the rear axle, 3.378 m behind the
+# front, less a metre at START (the run starts in static equilibrium, or
+# after a settle on the flat extension before the grid), to 1 m past
+# START + DISTANCE, and +-1.22 m across.  Its lattice x0 + i dx, y0 + j dy
+# contains every datum (x0 = 730 - 174 dx, y0 = -1.2192), since
+# grf-sample's fft conditions exactly only on data on the lattice (or on
+# it refined by small factors; issue 13).
+GRID_R   ?= 725.5804/740.9982/-1.2192/1.2192
 # -I dx/dy (m): 0.0762 = 3 dx, 1.2192 = 24 dy, so the data lie on nodes
 GRID_I   ?= 0.0254/0.0508
 
@@ -61,13 +63,13 @@ GRID_I   ?= 0.0254/0.0508
 VEHICLE  ?= $(STUDY)/../vehicles/hmmwv.ini
 # x of the front axle when the output starts (m)
 START    ?= 730
-# distance driven after the settle (m)
+# distance driven from START (m)
 DISTANCE ?= 10
 # forward speed (m/s)
 SPEED    ?= 10
 # the channels kept (only what the figures and tables use: disk)
 CHANNELS ?= fl_lca_front_fz,fl_lca_rear_fz,cg_az
-# extra mbd-run options (e.g. --set tire.contact=point --set run.settle=1)
+# extra mbd-run options (e.g. --set tire.contact=point --set run.equilibrium=settle)
 MBD_OPTS ?=
 # the LCA bushing vertical load of the figures (N)
 LOAD     ?= fl_lca_front_fz
@@ -93,7 +95,7 @@ DENSITY_RUNS ?= $(RUNS)
 MILE_RUNS ?= 3
 MILE_DISTANCE ?= 1609.344
 # the grid to 1 m past the mile on the same lattice
-MILE_GRID_R ?= 710.5944/2340.3600/-1.2192/1.2192
+MILE_GRID_R ?= 725.5804/2340.3600/-1.2192/1.2192
 
 ## ---- Execution --------------------------------------------------------------
 # concurrent units of work (make -j JOBS; parallel -j JOBS)

@@ -10,7 +10,7 @@ stats f using 1 nooutput
 if (zoom > 0 && zoom < STATS_max - STATS_min) { set xrange [STATS_max - zoom:STATS_max] } else { set xrange [STATS_min:STATS_max] }
 what = (ch eq accel ? 'CG vertical acceleration '.ch : 'LCA bushing vertical load '.ch)
 set title sprintf("Fig. %s - %s, %s kernel: %d posterior roads%s", fig, what, kname(k), nruns(k), zoom > 0 ? sprintf(", the last %g s", zoom) : '')
-set xlabel 'time after the settle t (s)'
+set xlabel 'time t (s)'
 set ylabel sprintf('%s (%s)', ch, unit(ch))
 
 plot f using 1:(column(ch.'_pi_lo')):(column(ch.'_pi_hi')) with filledcurves fc rgb c_pi title '95% prediction interval for one more run (Student t)', \

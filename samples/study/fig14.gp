@@ -10,7 +10,7 @@ stats f using 1 nooutput
 set xrange [STATS_min:STATS_max]
 set title sprintf("Fig. 14 - SE minus OU, run by run on the same road noise: %s\ndamage-equivalent load range difference %.0f N (95%% CI of the mean difference %.0f .. %.0f N, %d pairs)", \
     load, num('diff.del_mean') + 0, num('diff.del_ci_lo') + 0, num('diff.del_ci_hi') + 0, num('diff.n') + 0)
-set xlabel 'time after the settle t (s)'
+set xlabel 'time t (s)'
 set ylabel sprintf('paired difference of %s, SE - OU (N)', load)
 
 plot f using 1:(column(load.'_p2_5')):(column(load.'_p97_5')) with filledcurves fs transparent solid 0.75 fc rgb c_p title 'pointwise 2.5-97.5 percentile band of the paired differences', \

@@ -12,8 +12,7 @@ if [ "${RQ_SAN:-0}" = 1 ]; then runs=${RQ_STUDY_RUNS:-2} dist=0.1
 else runs=${RQ_STUDY_RUNS:-3} dist=0.3; fi
 mk() { # OUT-relative make of the small study; extra VAR=VALUE arguments
 	make -s -f "$TOP/samples/study/Makefile" BIN="$RQ_BIN" OUT=out/study \
-	    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist \
-	    MBD_OPTS='--set run.settle=0.5' "$@"
+	    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist "$@"
 }
 
 if ! command -v gnuplot > /dev/null; then
@@ -64,7 +63,7 @@ else notok "study JOBS=2: $(tail -n 3 mk2.err; head -n 5 diff2.txt)"; fi
 # 3. kill -9 part-way (once the first run is written), then the same command
 rm -rf out out-log
 setsid make -s -f "$TOP/samples/study/Makefile" BIN="$RQ_BIN" OUT=out/study \
-    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist MBD_OPTS='--set run.settle=0.5' \
+    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist \
     JOBS=2 > /dev/null 2>&1 &
 pg=$!
 i=0
