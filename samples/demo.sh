@@ -38,8 +38,8 @@ make -s -f samples/study/Makefile BIN="$BIN" OUT=out/demo/study KERNELS="se ou" 
 n=out/demo/study/numbers.csv
 v() { awk -F, -v k="$1" '$1 == k { print $2 }' "$n"; }
 for k in se ou; do
-	printf '  %s: ell = %.3g m along, %.3g m across; %s: band %.0f N wide (pointwise 2.5-97.5 percentile), CI of the mean %.0f N; damage-equivalent load %.0f N (%.0f .. %.0f N across the roads)\n' \
-	    "$k" "$(v $k.ell_x)" "$(v $k.ell_y)" "$(v $k.kernel)" "$(v $k.fl_lca_front_fz.width_p)" \
+	printf '  %s: ell = %.3g m along, %.3g m across; LCA load band %.0f N wide (pointwise 2.5-97.5 percentile), CI of the mean %.0f N; damage-equivalent load %.0f N (%.0f .. %.0f N across the roads)\n' \
+	    "$k" "$(v $k.ell_x)" "$(v $k.ell_y)" "$(v $k.fl_lca_front_fz.width_p)" \
 	    "$(v $k.fl_lca_front_fz.width_ci)" "$(v $k.del_mean)" "$(v $k.del_p2_5)" "$(v $k.del_p97_5)"
 done
 printf '  SE - OU run by run (same road noise): damage-equivalent load %.0f N, 95%% CI of the mean difference %.0f .. %.0f N\n' \
