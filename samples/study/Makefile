@@ -46,13 +46,15 @@ FIT_ALL  ?= --restarts 1 --profile no
 RUNS     ?= 200
 # grf-sample's master seed: realization i of every kernel shares its white noise
 SEED     ?= 1
-# the road grid -R xmin/xmax/ymin/ymax (m).  It covers the whole drive:
-# the rear axle (3.378 m behind the front) at the start of the 1.5 s settle
-# at SPEED (15 m before START), to 1 m past START + DISTANCE, and +-1.22 m
-# across.  Its lattice x0 + i dx, y0 + j dy contains every datum (x0 = 730
-# - 764 dx, y0 = -1.2192), since grf-sample's fft conditions exactly only
-# on data on the lattice (or on it refined by small factors; issue 13).
-GRID_R   ?= 710.5944/740.9982/-1.2192/1.2192
+# the road grid -R xmin/xmax/ymin/ymax (m).  It covers the whole drive
+# (mbd-run refuses a tire off the grid): the rear axle, 3.378 m behind the
+# front, less a metre at START (the run starts in static equilibrium, or
+# after a settle on the flat extension before the grid), to 1 m past
+# START + DISTANCE, and +-1.22 m across.  Its lattice x0 + i dx, y0 + j dy
+# contains every datum (x0 = 730 - 174 dx, y0 = -1.2192), since
+# grf-sample's fft conditions exactly only on data on the lattice (or on
+# it refined by small factors; issue 13).
+GRID_R   ?= 725.5804/740.9982/-1.2192/1.2192
 # -I dx/dy (m): 0.0762 = 3 dx, 1.2192 = 24 dy, so the data lie on nodes
 GRID_I   ?= 0.0254/0.0508
 
@@ -61,13 +63,13 @@ GRID_I   ?= 0.0254/0.0508
 VEHICLE  ?= $(STUDY)/../vehicles/hmmwv.ini
 # x of the front axle when the output starts (m)
 START    ?= 730
-# distance driven after the settle (m)
+# distance driven from START (m)
 DISTANCE ?= 10
 # forward speed (m/s)
 SPEED    ?= 10
 # the channels kept (only what the figures and tables use: disk)
 CHANNELS ?= fl_lca_front_fz,fl_lca_rear_fz,cg_az
-# extra mbd-run options (e.g. --set tire.contact=point --set run.settle=1)
+# extra mbd-run options (e.g. --set tire.contact=point --set run.equilibrium=settle)
 MBD_OPTS ?=
 # the LCA bushing vertical load of the figures (N)
 LOAD     ?= fl_lca_front_fz
@@ -93,7 +95,7 @@ DENSITY_RUNS ?= $(RUNS)
 MILE_RUNS ?= 3
 MILE_DISTANCE ?= 1609.344
 # the grid to 1 m past the mile on the same lattice
-MILE_GRID_R ?= 710.5944/2340.3600/-1.2192/1.2192
+MILE_GRID_R ?= 725.5804/2340.3600/-1.2192/1.2192
 
 ## ---- Execution --------------------------------------------------------------
 # concurrent units of work (make -j JOBS; parallel -j JOBS)
@@ -216,13 +218,13 @@ $(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
 else ifeq ($(SCHEDULER),slurm)
 # A job array, task J making shard J (its runs one after another), then a
 # job merging the shards once every task succeeded; sbatch --wait returns
-# when it is done.
+# when it is done.  (MAKE_COMMAND, not MAKE: make -n must not submit.)
 $(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
 	@mkdir -p $(LOG)/slurm
 	j=$$(sbatch --parsable $(SBATCH) -J roaduq-study --array=1-$(words $(SHARDS)) \
-	    -o $(LOG)/slurm/task-%a.out --wrap '$(MAKE) -f $(SELF) SCHEDULER=local shard-task ID=$$SLURM_ARRAY_TASK_ID') && \
+	    -o $(LOG)/slurm/task-%a.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local shard-task ID=$$SLURM_ARRAY_TASK_ID') && \
 	sbatch --parsable --wait $(SBATCH) -J roaduq-merge --dependency=afterok:$$j --kill-on-invalid-dep=yes \
-	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)'
+	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)'
 else
 $(error SCHEDULER = $(SCHEDULER): local, parallel or slurm)
 endif
@@ -347,7 +349,7 @@ study-mile:
 $(OUT)/report.html: $(STUDY)/report.sh $(OUT)/numbers.csv $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS))) \
     $(if $(WITH_DENSITY),$(OUT)/density.csv)
 	env RUNS='$(RUNS)' SEED='$(SEED)' KERNELS='$(KERNELS)' FIGS='$(FIGS)' LOAD='$(LOAD)' ACCEL='$(ACCEL)' \
-	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K)' \
+	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K) -o model-K.grf $(MEAS)$(if $(filter best,$(KERNELS)),; best: $(call FIT,all) --table rank.csv -o model-best.grf $(MEAS))' \
 	    CMD_RUN='$(call SAMPLE,K,I) | $(DRIVE) -o runs/K/I.csv' \
 	    CMD_REDUCE='ens-stats --state shards/K/J.state runs/K/...; $(REDUCE) --per-run damage-K.csv -o stats-K.csv shards/K/*.state' \
 	    sh $(STUDY)/report.sh $(OUT) > $(TMP)/$(@F)
