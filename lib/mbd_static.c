@@ -17,7 +17,12 @@
  * step is the minimum-norm least-squares correction (mbd_ic_lsq), so
  * the free coordinates move only as far as the others need them to.
  * The Jacobian is the DAE's own dF/dy (cj = 0; the user elements' blocks
- * by finite differences), dense: a few hundred unknowns.
+ * by finite differences), dense: a few hundred unknowns.  The steps are
+ * capped and halved until the residual falls (a damped Newton method;
+ * Dennis & Schnabel, Numerical Methods for Unconstrained Optimization
+ * and Nonlinear Equations, 1983, sec. 6.3): a vehicle's estimated pose on
+ * a block-paved road is centimetres from static, tires meeting or
+ * leaving the road within a step.
  */
 #include "mbd_int.h"
 
@@ -30,7 +35,15 @@
  * them (round-off). */
 #define MBD_STATIC_FTOL 1e-12
 #define MBD_STATIC_PHI 1e-13
-#define MBD_STATIC_MAXIT 40
+#define MBD_STATIC_MAXIT 60
+/* Newton steps move no centre of mass by more than this (m), and are
+ * halved up to MBD_STATIC_HALVE times until the residual decreases. */
+#define MBD_STATIC_DMAX 0.02
+#define MBD_STATIC_HALVE 12
+/* No halving reducing the residual below this (over the tolerances
+ * above: 1e-8 of the weight) is the round-off floor: converged (a
+ * tire's contact on block edges is not smooth to the last bits). */
+#define MBD_STATIC_FLOOR 1e4
 
 /* Scales the rows of the m x n column-major A (and b) to a largest entry
  * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
@@ -108,14 +121,40 @@ lu_solve(int n, double *A, double *b)
 	return 0;
 }
 
+/* The residual at y into F, and its largest force row (fmax, N) and
+ * constraint row (pmax); returns the larger over its tolerance, or
+ * HUGE_VAL when the forces are singular or not finite. */
+static double
+merit(mbd_dae *d, int nb, const double *y, const double *yp, double *F,
+    const long *row, int m, double W, double *fmax, double *pmax)
+{
+	int i;
+
+	*fmax = *pmax = 0;
+	if (mbd_dae_residual(d, 0, y, yp, F) != 0)
+		return HUGE_VAL;
+	for (i = 0; i < m; i++) {
+		double a = fabs(F[row[i]]);
+		if (row[i] < 13L * nb) {
+			if (a > *fmax)
+				*fmax = a;
+		} else if (a > *pmax) {
+			*pmax = a;
+		}
+	}
+	return fmax[0] / (W * MBD_STATIC_FTOL) > pmax[0] / MBD_STATIC_PHI ?
+	    fmax[0] / (W * MBD_STATIC_FTOL) : pmax[0] / MBD_STATIC_PHI;
+}
+
 int
 mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
     int *iters, double *resid, rq_err *e)
 {
-	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it;
+	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it, full = 1, stuck;
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
-	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, W, moved, prev = HUGE_VAL;
+	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
+	double fres = 0, pres = 0, worst, W, moved, prev = HUGE_VAL;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
 	mbd_dae *d = NULL;
@@ -146,8 +185,9 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
 	x = malloc((size_t)nc * sizeof *x);
 	cs = malloc((size_t)nc * sizeof *cs);
+	yt = malloc((size_t)n * sizeof *yt);
 	if (!y || !yp || !F || !J || !row || !col || !drop || !A || !rhs || !x ||
-	    !cs) {
+	    !cs || !yt) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -188,35 +228,25 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
 	if (!(W > 0))
 		W = 1;
+	worst = merit(d, nb, y, yp, F, row, m, W, &fres, &pres);
+	if (!(worst < HUGE_VAL)) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are singular "
+		    "or not finite at the start pose");
+		goto out;
+	}
 	for (it = 0;; it++) {
-		double fmax = 0, pmax = 0, worst;
-		if (mbd_dae_residual(d, 0, y, yp, F) != 0) {
-			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
-			    "singular or not finite at Newton iteration %d", it);
-			goto out;
-		}
-		for (i = 0; i < m; i++) {
-			double a = fabs(F[row[i]]);
-			if (row[i] < 13L * nb) {
-				if (a > fmax)
-					fmax = a;
-			} else if (a > pmax) {
-				pmax = a;
-			}
-		}
-		worst = fmax / (W * MBD_STATIC_FTOL) > pmax / MBD_STATIC_PHI ?
-		    fmax / (W * MBD_STATIC_FTOL) : pmax / MBD_STATIC_PHI;
-		*resid = fmax / W;
+		double amax = 0, alpha;
+		*resid = fres / W;
 		if (worst <= 1)
 			break;
-		/* round-off: a step that no longer halves the residual ends
-		 * it once it is near the tolerance */
-		if (worst > 0.5 * prev && worst < 1e4)
+		/* round-off: a full step that no longer halves the residual
+		 * ends it once it is near the tolerance */
+		if (full && worst > 0.5 * prev && worst < 1e4)
 			break;
 		if (it >= MBD_STATIC_MAXIT) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: Newton did not "
 			    "converge in %d iterations (force residual %.3g of the "
-			    "weight, constraints %.3g m)", it, fmax / W, pmax);
+			    "weight, constraints %.3g m)", it, fres / W, pres);
 			goto out;
 		}
 		prev = worst;
@@ -255,8 +285,49 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			    "free to move at rest?)", it);
 			goto out;
 		}
-		for (j = 0; j < nc; j++)
-			y[col[j]] += rhs[j] * cs[j];
+		/* the step, at most MBD_STATIC_DMAX in any position, taken if
+		 * the residual grows less than tenfold (Newton's largest row need
+		 * not fall at every step), else halved until the residual
+		 * decreases (a tire that leaves or meets the road in the step
+		 * changes the forces more than the Jacobian says) */
+		for (j = 0; j < nc; j++) {
+			rhs[j] *= cs[j];
+			if (col[j] < 7L * nb && col[j] % 7 < 3)
+				amax = fmax(amax, fabs(rhs[j]));
+		}
+		alpha = amax > MBD_STATIC_DMAX ? MBD_STATIC_DMAX / amax : 1;
+		stuck = 0;
+		for (k = 0;; k++) {
+			double w2, f2, p2;
+			memcpy(yt, y, (size_t)n * sizeof *yt);
+			for (j = 0; j < nc; j++)
+				yt[col[j]] += alpha * rhs[j];
+			w2 = merit(d, nb, yt, yp, F, row, m, W, &f2, &p2);
+			if (!(w2 < worst) && k == MBD_STATIC_HALVE &&
+			    worst < MBD_STATIC_FLOOR)
+			{
+				stuck = 1;   /* the round-off floor */
+				break;
+			}
+			if (w2 < worst || (k == 0 && w2 < 10 * worst) ||
+			    k == MBD_STATIC_HALVE) {
+				if (!(w2 < HUGE_VAL)) {
+					rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces "
+					    "are singular or not finite at Newton iteration "
+					    "%d", it);
+					goto out;
+				}
+				memcpy(y, yt, (size_t)n * sizeof *y);
+				full = alpha == 1;
+				worst = w2;
+				fres = f2;
+				pres = p2;
+				break;
+			}
+			alpha *= 0.5;
+		}
+		if (stuck)
+			break;
 	}
 	*iters = it;
 	for (b = 0; b < nb; b++) {
@@ -281,5 +352,6 @@ out:
 	free(rhs);
 	free(x);
 	free(cs);
+	free(yt);
 	return rc;
 }

@@ -163,6 +163,17 @@ check "statics = settle: the LCA bushing loads to 1e-6 of the largest ($2)" py "
 check "statics: $5 Newton iterations (<= 8)" py "exit(0 if 0 < $5 <= 8 else 1)"
 check "metadata: equilibrium = statics by default, settle on request" sh -c \
     "grep -q '^# equilibrium = statics' plat-statics.csv && grep -q '^# equilibrium = settle' plat-settle.csv"
+# the measured Belgian block from its first row: the estimated pose is far
+# from static on the blocks (full Newton steps diverged; the step is
+# capped and halved)
+road-to-rgr -R 730/734/-1.2/1.2 -o bbr.rgrd "$BB" 2> /dev/null
+mbd-run -V "$V" -r bbr.rgrd --speed 5 -t 0.01 -c '*_tire_fz' -o bbr.csv
+r=$(py "
+d = rd('bbr.csv'); m = float(meta('bbr.csv', 'total_mass'))
+print('%s %s' % (meta('bbr.csv', 'statics_residual'), meta('bbr.csv', 'statics_iterations')))")
+set -- $r
+check "statics on the measured Belgian block: residual $1 of the weight in $2 iterations" \
+    py "exit(0 if $1 < 1e-8 and $2 <= 40 else 1)"
 expect 1 "run.equilibrium.*statics or settle" "a bad run.equilibrium" \
     mbd-run -V "$V" --flat -t 0.1 --set run.equilibrium=relax
 
