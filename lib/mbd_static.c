@@ -17,7 +17,12 @@
  * step is the minimum-norm least-squares correction (mbd_ic_lsq), so
  * the free coordinates move only as far as the others need them to.
  * The Jacobian is the DAE's own dF/dy (cj = 0; the user elements' blocks
- * by finite differences), dense: a few hundred unknowns.
+ * by finite differences), dense: a few hundred unknowns.  The steps are
+ * capped and halved until the residual falls (a damped Newton method;
+ * Dennis & Schnabel, Numerical Methods for Unconstrained Optimization
+ * and Nonlinear Equations, 1983, sec. 6.3): a vehicle's estimated pose on
+ * a block-paved road is centimetres from static, tires meeting or
+ * leaving the road within a step.
  */
 #include "mbd_int.h"
 
@@ -30,47 +35,15 @@
  * them (round-off). */
 #define MBD_STATIC_FTOL 1e-12
 #define MBD_STATIC_PHI 1e-13
-#define MBD_STATIC_MAXIT 40
-/* The shortest damped step tried before the statics give up. */
-#define MBD_STATIC_MINSTEP 1e-6
-/* Near the tolerances (this many times them) a step that stops reducing
- * the residual is round-off, and the statics end there. */
-#define MBD_STATIC_ROUNDOFF 1e4
-
-/* The residual at y, its largest force row |F| (fmax, N) and position
- * row (pmax, m), the scaled worst of the two (1: converged) and the sum
- * of squares of the scaled rows (merit, the line search's: Newton's step
- * is a descent direction for it); nonzero when the residual is not
- * finite. */
-static int
-measure(mbd_dae *d, double *y, double *yp, double *F, const long *row,
-    int m, long nforce, double W, double *fmax, double *pmax, double *worst,
-    double *merit)
-{
-	int i;
-
-	*fmax = *pmax = *merit = 0;
-	if (mbd_dae_residual(d, 0, y, yp, F) != 0)
-		return -1;
-	for (i = 0; i < m; i++) {
-		double a = fabs(F[row[i]]);
-		if (!isfinite(a))
-			return -1;
-		if (row[i] < nforce) {
-			if (a > *fmax)
-				*fmax = a;
-			a /= W * MBD_STATIC_FTOL;
-		} else {
-			if (a > *pmax)
-				*pmax = a;
-			a /= MBD_STATIC_PHI;
-		}
-		*merit += a * a;
-	}
-	*worst = *fmax / (W * MBD_STATIC_FTOL) > *pmax / MBD_STATIC_PHI ?
-	    *fmax / (W * MBD_STATIC_FTOL) : *pmax / MBD_STATIC_PHI;
-	return 0;
-}
+#define MBD_STATIC_MAXIT 60
+/* Newton steps move no centre of mass by more than this (m), and are
+ * halved up to MBD_STATIC_HALVE times until the residual decreases. */
+#define MBD_STATIC_DMAX 0.02
+#define MBD_STATIC_HALVE 12
+/* No halving reducing the residual below this (over the tolerances
+ * above: 1e-8 of the weight) is the round-off floor: converged (a
+ * tire's contact on block edges is not smooth to the last bits). */
+#define MBD_STATIC_FLOOR 1e4
 
 /* Scales the rows of the m x n column-major A (and b) to a largest entry
  * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
@@ -148,15 +121,40 @@ lu_solve(int n, double *A, double *b)
 	return 0;
 }
 
+/* The residual at y into F, and its largest force row (fmax, N) and
+ * constraint row (pmax); returns the larger over its tolerance, or
+ * HUGE_VAL when the forces are singular or not finite. */
+static double
+merit(mbd_dae *d, int nb, const double *y, const double *yp, double *F,
+    const long *row, int m, double W, double *fmax, double *pmax)
+{
+	int i;
+
+	*fmax = *pmax = 0;
+	if (mbd_dae_residual(d, 0, y, yp, F) != 0)
+		return HUGE_VAL;
+	for (i = 0; i < m; i++) {
+		double a = fabs(F[row[i]]);
+		if (row[i] < 13L * nb) {
+			if (a > *fmax)
+				*fmax = a;
+		} else if (a > *pmax) {
+			*pmax = a;
+		}
+	}
+	return fmax[0] / (W * MBD_STATIC_FTOL) > pmax[0] / MBD_STATIC_PHI ?
+	    fmax[0] / (W * MBD_STATIC_FTOL) : pmax[0] / MBD_STATIC_PHI;
+}
+
 int
 mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
     int *iters, double *resid, rq_err *e)
 {
-	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it;
+	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it, full = 1, stuck;
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
-	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *ysave = NULL, W, moved,
-	    prev = HUGE_VAL, fmax, pmax, worst, merit;
+	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
+	double fres = 0, pres = 0, worst, W, moved, prev = HUGE_VAL;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
 	mbd_dae *d = NULL;
@@ -187,9 +185,9 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
 	x = malloc((size_t)nc * sizeof *x);
 	cs = malloc((size_t)nc * sizeof *cs);
-	ysave = malloc((size_t)nc * sizeof *ysave);
+	yt = malloc((size_t)n * sizeof *yt);
 	if (!y || !yp || !F || !J || !row || !col || !drop || !A || !rhs || !x ||
-	    !cs || !ysave) {
+	    !cs || !yt) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -230,25 +228,25 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
 	if (!(W > 0))
 		W = 1;
-	if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax, &worst,
-	    &merit)) {
-		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are "
-		    "singular or not finite at the estimated pose");
+	worst = merit(d, nb, y, yp, F, row, m, W, &fres, &pres);
+	if (!(worst < HUGE_VAL)) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are singular "
+		    "or not finite at the start pose");
 		goto out;
 	}
 	for (it = 0;; it++) {
-		double alpha;
-		*resid = fmax / W;
+		double amax = 0, alpha;
+		*resid = fres / W;
 		if (worst <= 1)
 			break;
-		/* round-off: a step that no longer halves the residual ends
-		 * it once it is near the tolerance */
-		if (worst > 0.5 * prev && worst < MBD_STATIC_ROUNDOFF)
+		/* round-off: a full step that no longer halves the residual
+		 * ends it once it is near the tolerance */
+		if (full && worst > 0.5 * prev && worst < 1e4)
 			break;
 		if (it >= MBD_STATIC_MAXIT) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: Newton did not "
 			    "converge in %d iterations (force residual %.3g of the "
-			    "weight, constraints %.3g m)", it, fmax / W, pmax);
+			    "weight, constraints %.3g m)", it, fres / W, pres);
 			goto out;
 		}
 		prev = worst;
@@ -287,42 +285,50 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			    "free to move at rest?)", it);
 			goto out;
 		}
-		/* damped Newton (backtracking on the scaled residual's largest
-		 * component): from an estimated pose with a tire short of the
-		 * road (a rough road under one wheel), or one deep in it, the
-		 * full step overshoots by the tire's missing or stiff contact
-		 * and plain Newton diverges */
+		/* the step, at most MBD_STATIC_DMAX in any position, taken if
+		 * the residual grows less than tenfold (Newton's largest row need
+		 * not fall at every step), else halved until the residual
+		 * decreases (a tire that leaves or meets the road in the step
+		 * changes the forces more than the Jacobian says) */
 		for (j = 0; j < nc; j++) {
-			x[j] = rhs[j] * cs[j];
-			ysave[j] = y[col[j]];
+			rhs[j] *= cs[j];
+			if (col[j] < 7L * nb && col[j] % 7 < 3)
+				amax = fmax(amax, fabs(rhs[j]));
 		}
-		for (alpha = 1;; alpha *= 0.5) {
-			double wt, mt;
+		alpha = amax > MBD_STATIC_DMAX ? MBD_STATIC_DMAX / amax : 1;
+		stuck = 0;
+		for (k = 0;; k++) {
+			double w2, f2, p2;
+			memcpy(yt, y, (size_t)n * sizeof *yt);
 			for (j = 0; j < nc; j++)
-				y[col[j]] = ysave[j] + alpha * x[j];
-			/* Armijo's sufficient decrease of the merit */
-			if (measure(d, y, yp, F, row, m, 13L * nb, W, &fmax, &pmax,
-			    &wt, &mt) == 0 && mt <= (1 - 2e-4 * alpha) * merit) {
-				worst = wt;
-				merit = mt;
+				yt[col[j]] += alpha * rhs[j];
+			w2 = merit(d, nb, yt, yp, F, row, m, W, &f2, &p2);
+			if (!(w2 < worst) && k == MBD_STATIC_HALVE &&
+			    worst < MBD_STATIC_FLOOR)
+			{
+				stuck = 1;   /* the round-off floor */
 				break;
 			}
-			if (alpha < MBD_STATIC_MINSTEP && worst < MBD_STATIC_ROUNDOFF) {
-				/* round-off: the residual is as small as it gets */
-				for (j = 0; j < nc; j++)
-					y[col[j]] = ysave[j];
-				goto done;
+			if (w2 < worst || (k == 0 && w2 < 10 * worst) ||
+			    k == MBD_STATIC_HALVE) {
+				if (!(w2 < HUGE_VAL)) {
+					rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces "
+					    "are singular or not finite at Newton iteration "
+					    "%d", it);
+					goto out;
+				}
+				memcpy(y, yt, (size_t)n * sizeof *y);
+				full = alpha == 1;
+				worst = w2;
+				fres = f2;
+				pres = p2;
+				break;
 			}
-			if (alpha < MBD_STATIC_MINSTEP) {
-				rc = rq_err_set(e, RQ_ECOMPUTE, "statics: no Newton "
-				    "step reduces the residual at iteration %d (force "
-				    "residual %.3g of the weight, constraints %.3g m)",
-				    it, *resid, pmax);
-				goto out;
-			}
+			alpha *= 0.5;
 		}
+		if (stuck)
+			break;
 	}
-done:
 	*iters = it;
 	for (b = 0; b < nb; b++) {
 		const double *p = y + mbd_iq(b) + 3;
@@ -346,6 +352,6 @@ out:
 	free(rhs);
 	free(x);
 	free(cs);
-	free(ysave);
+	free(yt);
 	return rc;
 }
