@@ -316,8 +316,14 @@ main(int argc, char **argv)
 
 	if (all) {
 		for (i = 0; i < GRF_NKINDS; i++) {
+			int k2;
 			rk[nk].kind = (grf_kind)i;
 			o.kind = (grf_kind)i;
+			/* nested kernels start from their special cases' optima */
+			for (k2 = 0, o.nnest = 0; k2 < nk && o.nnest < 3; k2++)
+				if (rk[k2].ok && (rk[k2].kind == GRF_NN ||
+				    (rk[k2].kind >= GRF_M12 && rk[k2].kind <= GRF_M52)))
+					o.nest[o.nnest++] = &rk[k2].fit;
 			rk[nk].ok = grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
 			if (!rk[nk].ok)
 				snprintf(rk[nk].err, sizeof rk[nk].err, "%.255s", e.msg);

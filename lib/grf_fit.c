@@ -42,20 +42,65 @@
 #define FLAT_SE 3.0          /* se of a log-parameter above this: flat */
 #define OPT_GTOL 1e-3        /* main fits: projected gradient, log L units */
 #define OPT_FTOL 1e-10      /* relative: 1e-7 of log L at |log L| = 1e3 */
+/* the largest change of a log-parameter per step: a factor e; with 2,
+ * scoring steps along a direction of little information overshoot onto
+ * plateaus (a length-scale far below the spacing, where the gradient
+ * vanishes) short of the optimum */
+#define OPT_MAXSTEP 1.0
 #define PROF_GTOL 1e-3       /* profile points need less */
 #define PROF_FTOL 1e-10
 #define PROF_TOL 0.005       /* interval ends to 0.5% of ell */
 #define PROF_GTOL_LL 1e-3    /* or the profile within this of its target */
 #define PROF_MAXEXP 10       /* bracket doublings */
 #define PROF_MAXROOT 30      /* root-finding steps */
-#define FISHER_MAXN 3000     /* dense Fisher scoring up to this many points */
+#define FISHER_MAXN 2000     /* dense Fisher scoring up to this many points
+                                (it keeps 2 npar n^2 doubles) */
+/* A restart has entered the basin of an optimum already found when
+ * every log-parameter is within BASIN_DX of it (and its log L within
+ * BASIN_DLL below it): it would end there, so it stops. */
+#define BASIN_DX 0.05
+#define BASIN_DLL 1.0
+/* A parameter is unidentified when its profile stays within UNID_DLL
+ * of the maximum up to its bound: the likelihood is flat there. */
+#define UNID_DLL 1e-3
 
 struct objctx {
 	grf_lik *L;
 	rq_err err;
 	int failed;
 	int fisher;        /* dense: Fisher scoring (grf_lik_fisher_dense) */
+	int npar;
+	/* optima of the earlier starts (npar each, GRF_MAX_PAR apart) and
+	 * their -log L: a start that comes near one stops */
+	const double *bx, *bf;
+	int nb;
 };
+
+/* 1 when theta (all npar parameters) lies in the basin of an optimum
+ * already found (see BASIN_DX). */
+static int
+in_basin(const struct objctx *oc, const double *theta, double f)
+{
+	int b, j;
+
+	for (b = 0; b < oc->nb; b++) {
+		const double *y = oc->bx + (size_t)b * GRF_MAX_PAR;
+		if (f > oc->bf[b] + BASIN_DLL)
+			continue;
+		for (j = 0; j < oc->npar; j++)
+			if (fabs(theta[j] - y[j]) > BASIN_DX)
+				break;
+		if (j == oc->npar)
+			return 1;
+	}
+	return 0;
+}
+
+static int
+basin_stop(void *c, const double *x, double f)
+{
+	return in_basin(c, x, f);
+}
 
 /* Dense curvature: the Fisher information at the last evaluation. */
 static int
@@ -380,6 +425,15 @@ struct nested {
 };
 
 static int
+nested_basin_stop(void *c, const double *x, double f)
+{
+	struct nested *nc = c;
+
+	(void)x;   /* nc->full holds the point of the last evaluation */
+	return in_basin(nc->oc, nc->full, f);
+}
+
+static int
 inner_obj(void *c, const double *x, double *f, double *g)
 {
 	struct nested *nc = c;
@@ -497,7 +551,7 @@ maximize(struct objctx *oc, int n, double *x, const double *lo,
     rq_err *e)
 {
 	grf_opt_opts oo = { .maxit = 300, .gtol = gtol, .ftol = ftol,
-	    .maxstep = 2.0 };
+	    .maxstep = OPT_MAXSTEP };
 	int rc, k;
 
 	if (grf_lik_path(oc->L) == GRF_PATH_KRON) {
@@ -521,6 +575,8 @@ maximize(struct objctx *oc, int n, double *x, const double *lo,
 			ohi[k] = hi[1 + k];
 		}
 		oo.hess = outer_hess;
+		if (oc->nb)
+			oo.stop = nested_basin_stop;
 		rc = grf_opt_minimize(nc.dim, xo, olo, ohi, outer_obj, &nc, &oo,
 		    res, e);
 		for (k = 0; k < nc.dim; k++)
@@ -537,6 +593,8 @@ maximize(struct objctx *oc, int n, double *x, const double *lo,
 	} else {
 		if (oc->fisher)
 			oo.hess = dense_hess;
+		if (oc->nb)
+			oo.stop = basin_stop;
 		rc = grf_opt_minimize(n, x, lo, hi, objective, oc, &oo, res, e);
 	}
 	if (rc == RQ_ECOMPUTE && oc->failed)
@@ -583,6 +641,12 @@ profile_end(struct objctx *oc, const grf_fit *r, int d, int side,
 	*unbounded = 0;
 	memcpy(xin, r->theta, sizeof xin);
 	bound = side < 0 ? r->lo[j] : r->hi[j];
+	if ((r->unidentified & (1u << j)) && r->theta[j] == bound) {
+		/* flat up to the bound it is kept at */
+		*unbounded = 1;
+		*end = side < 0 ? 0 : INFINITY;
+		return;
+	}
 	step = isfinite(r->se_log[j]) && r->se_log[j] > 0 ?
 	    1.96 * r->se_log[j] : log(2.0);
 	step = step < PROF_TOL ? PROF_TOL : step > log(10.0) ? log(10.0) : step;
@@ -706,7 +770,11 @@ struct work {
 	int nthreads, ntasks, phase;     /* phase 0: starts, 1: profiles */
 	struct objctx *oc;               /* per thread */
 	const double *x0, *rlo, *rhi;
+	int nwarm;                       /* starts 0 .. nwarm-1: warm[] */
+	double warm[GRF_FIT_MAXWARM][GRF_MAX_PAR];
 	double *sx;                      /* starts: x, npar each */
+	double *bf;                      /* -log L of each start's optimum */
+	double *bx, *bfc;                /* the optima found (not stopped) */
 	grf_opt_result *sres;
 	int *src;
 	char (*serr)[256];
@@ -731,27 +799,34 @@ run_start(struct work *w, int s, int t)
 
 	for (j = 0; j < n; j++) {
 		double u;
-		if (s == 0) {
+		int sr = s - w->nwarm;     /* the data-driven and random starts */
+		if (sr < 0) {
+			x[j] = w->warm[s][j];
+			continue;
+		}
+		if (sr == 0) {
 			x[j] = w->x0[j];
 			continue;
 		}
 		u = rng_uniform_at(w->o->seed, RNG_STREAM_TAG(1),
-		    64 * (uint64_t)s + (uint64_t)j);
-		if (s % 2 == 0 || (w->rlo[j] < 0 && r->lo[j] == -r->hi[j]))
+		    64 * (uint64_t)sr + (uint64_t)j);
+		if (sr % 2 == 0 || (w->rlo[j] < 0 && r->lo[j] == -r->hi[j]))
 			x[j] = w->rlo[j] + u * (w->rhi[j] - w->rlo[j]);
 		else   /* odd restarts explore the whole box */
 			x[j] = r->lo[j] + (0.2 + 0.6 * u) * (r->hi[j] - r->lo[j]);
 	}
 	w->src[s] = maximize(&w->oc[t], n, x, r->lo, r->hi, OPT_GTOL, OPT_FTOL,
 	    &w->sres[s], &e2);
+	w->bf[s] = w->sres[s].f;
 	if (w->src[s] != RQ_OK) {
 		snprintf(w->serr[s], sizeof w->serr[s], "%.255s", e2.msg);
 		say(w->o, "%s: start %d failed: %s", grf_kind_name(r->kind), s,
 		    e2.msg);
 	} else
-		say(w->o, "%s: start %d: log L %.10g after %d iterations (%s, "
-		    "gradient %.2g)", grf_kind_name(r->kind), s, -w->sres[s].f,
-		    w->sres[s].iterations, grf_opt_status_name(w->sres[s].status),
+		say(w->o, "%s: start %d: log L %.10g after %d iterations, %d "
+		    "evaluations (%s, gradient %.2g)", grf_kind_name(r->kind), s,
+		    -w->sres[s].f, w->sres[s].iterations, w->sres[s].evaluations,
+		    grf_opt_status_name(w->sres[s].status),
 		    w->sres[s].pgnorm);
 }
 
@@ -816,6 +891,161 @@ run_tasks(struct work *w, int ntasks, rq_err *e)
 	return RQ_OK;
 }
 
+/* The special cases a kernel contains: matern (nu free) contains
+ * matern12, 32 and 52 (nu = 1/2, 3/2, 5/2), nn-full contains nn (a
+ * diagonal Cholesky factor).  Returns how many, into sub[]. */
+static int
+special_cases(grf_kind kind, grf_kind *sub)
+{
+	if (kind == GRF_MATERN) {
+		sub[0] = GRF_M12;
+		sub[1] = GRF_M32;
+		sub[2] = GRF_M52;
+		return 3;
+	}
+	if (kind == GRF_NN_FULL) {
+		sub[0] = GRF_NN;
+		return 1;
+	}
+	return 0;
+}
+
+/* The parameters of special-case fit f as a point of the nested kernel
+ * (see special_cases) into x. */
+static void
+embed_special(const grf_fit *f, grf_kind kind, double *x)
+{
+	int d, m = f->dim + 1, rr, j = 1;
+
+	x[0] = f->theta[0];
+	if (kind == GRF_MATERN) {
+		static const double nu[3] = { 0.5, 1.5, 2.5 };
+		for (d = 0; d < f->dim; d++)
+			x[1 + d] = f->theta[1 + d];
+		x[1 + f->dim] = log(nu[f->kind - GRF_M12]);
+		j = 2 + f->dim;
+	} else {   /* nn-full: L = diag(s_0 .. s_dim) */
+		for (rr = 0; rr < m; rr++) {
+			int c;
+			for (c = 0; c < rr; c++)
+				x[j++] = 0;
+			x[j++] = f->theta[1 + rr];
+		}
+	}
+	if (f->est_nugget)
+		x[j] = f->theta[f->np];
+}
+
+/* A nested kernel starts first from the best optimum of the special
+ * cases it contains (o->nest, or fitted here without profiles), so its
+ * optimum is never below theirs. */
+static int
+nested_start(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
+    struct work *w, rq_err *e)
+{
+	grf_kind sub[3];
+	const grf_fit *src[3], *bestf = NULL;
+	grf_fit *own = NULL;
+	int ns = special_cases(o->kind, sub), k, rc = RQ_OK;
+
+	w->nwarm = 0;
+	if (!ns)
+		return RQ_OK;
+	for (k = 0; k < ns; k++)
+		src[k] = NULL;
+	for (k = 0; k < o->nnest; k++) {
+		int i;
+		for (i = 0; i < ns; i++)
+			if (o->nest[k] && o->nest[k]->kind == sub[i] &&
+			    o->nest[k]->est_nugget == o->est_nugget &&
+			    o->nest[k]->mean == o->mean)
+				src[i] = o->nest[k];
+	}
+	for (k = 0; k < ns; k++) {
+		if (!src[k]) {
+			grf_fit_opts so = *o;
+			if (!own && !(own = calloc(3, sizeof *own)))
+				return rq_err_set(e, RQ_ENOMEM, "out of memory");
+			so.kind = sub[k];
+			so.profile = 0;
+			so.nnest = 0;
+			say(o, "%s: first the special case %s", grf_kind_name(o->kind),
+			    grf_kind_name(sub[k]));
+			if (grf_fit_run(d, &so, &own[k], e) != RQ_OK)
+				continue;   /* the nested fit goes on without it */
+			src[k] = &own[k];
+			r->evaluations += own[k].evaluations;
+		}
+		if (!bestf || src[k]->loglik > bestf->loglik)
+			bestf = src[k];
+	}
+	if (bestf) {
+		embed_special(bestf, o->kind, w->warm[0]);
+		w->nwarm = 1;
+		say(o, "%s: start 0 from the optimum of %s (log L %.10g)",
+		    grf_kind_name(o->kind), grf_kind_name(bestf->kind),
+		    bestf->loglik);
+	}
+	free(own);
+	return rc;
+}
+
+/* Length-scales the data do not identify: on a bound with a gradient
+ * that would change log L by less than UNID_DLL over a unit of log ell,
+ * or inside with a Fisher information below 1 / FLAT_SE^2 and a profile
+ * at a bound within UNID_DLL of the maximum (then the fit moves there,
+ * the other parameters re-optimised).  Each is flagged in
+ * r->unidentified (bit j for theta[j]) and kept at its bound. */
+static void
+unidentified(struct objctx *oc, grf_fit *r)
+{
+	double g[GRF_MAX_PAR], ll, info[GRF_MAX_PAR * GRF_MAX_PAR];
+	int j, n = r->npar, have_info = 0, side;
+	rq_err e;
+
+	if (!grf_kernel_stationary(r->kind))
+		return;
+	if (grf_lik_eval(oc->L, r->theta, &ll, g, &e) != RQ_OK)
+		return;
+	if (grf_lik_path(oc->L) == GRF_PATH_KRON)
+		have_info = grf_lik_fisher(oc->L, r->theta, info, &e) == RQ_OK;
+	else
+		have_info = grf_lik_fisher_dense(oc->L, info) == 0;
+	r->evaluations++;
+	for (j = 1; j <= r->dim; j++) {
+		double wb = (r->hi[j] - r->lo[j]) * BOUND_EPS;
+		int at = r->theta[j] <= r->lo[j] + wb ? -1 :
+		    r->theta[j] >= r->hi[j] - wb ? 1 : 0;
+		if (at) {
+			if (fabs(g[j]) < UNID_DLL) {
+				r->theta[j] = at < 0 ? r->lo[j] : r->hi[j];
+				r->unidentified |= 1u << j;
+			}
+			continue;
+		}
+		if (!have_info || !(info[j * n + j] < 1 / (FLAT_SE * FLAT_SE)))
+			continue;
+		for (side = 1; side >= -1; side -= 2) {
+			double x[GRF_MAX_PAR];
+			int ev = 0;
+			memcpy(x, r->theta, sizeof x);
+			if (profile_at(oc, n, x, r->lo, r->hi, j, side < 0 ? r->lo[j] :
+			    r->hi[j], &ll, &ev, &e) != RQ_OK) {
+				r->evaluations += ev;
+				continue;
+			}
+			r->evaluations += ev;
+			if (ll >= r->loglik - UNID_DLL) {
+				memcpy(r->theta, x, sizeof x);
+				if (ll > r->loglik)
+					r->loglik = ll;
+				r->unidentified |= 1u << j;
+				break;
+			}
+		}
+	}
+}
+
 int
 grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 {
@@ -853,9 +1083,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		/* dense Fisher scoring where a kernel evaluation costs much
 		 * more than the O(npar n^3) information (Matern with nu,
 		 * nn-full) and n is small enough to keep npar n^2 matrices */
-		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN &&
-		    (o->kind == GRF_MATERN || o->kind == GRF_NN_FULL ||
-		    o->kind == GRF_NN)) {
+		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN) {
 			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
 				goto out;
 			oc[t].fisher = 1;
@@ -887,16 +1115,38 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	w.x0 = x0;
 	w.rlo = rlo;
 	w.rhi = rhi;
+	if ((rc = nested_start(d, o, r, &w, e)) != RQ_OK)
+		goto out;
+	nstart += w.nwarm;
 	w.sx = malloc((size_t)nstart * GRF_MAX_PAR * sizeof *w.sx);
+	w.bx = malloc((size_t)nstart * GRF_MAX_PAR * sizeof *w.bx);
+	w.bf = calloc((size_t)nstart, sizeof *w.bf);
+	w.bfc = calloc((size_t)nstart, sizeof *w.bfc);
 	w.sres = calloc((size_t)nstart, sizeof *w.sres);
 	w.src = calloc((size_t)nstart, sizeof *w.src);
 	w.serr = calloc((size_t)nstart, sizeof *w.serr);
-	if (!w.sx || !w.sres || !w.src || !w.serr) {
+	if (!w.sx || !w.bx || !w.bf || !w.bfc || !w.sres || !w.src ||
+	    !w.serr) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
-	if ((rc = run_tasks(&w, nstart, e)) != RQ_OK)
-		goto out;
+	/* The starts run one after another, each evaluation on all the
+	 * threads, so that a start can stop in the basin of an earlier one
+	 * (the same result for any number of threads). */
+	grf_lik_set_threads(L[0], o->threads);
+	oc[0].npar = n;
+	oc[0].bx = w.bx;
+	oc[0].bf = w.bfc;
+	for (s = 0; s < nstart; s++) {
+		run_start(&w, s, 0);
+		if (w.src[s] == RQ_OK && w.sres[s].status != GRF_OPT_STOPPED) {
+			memcpy(w.bx + (size_t)oc[0].nb * GRF_MAX_PAR, w.sx +
+			    (size_t)s * GRF_MAX_PAR, GRF_MAX_PAR * sizeof *w.bx);
+			w.bfc[oc[0].nb++] = w.sres[s].f;
+		}
+	}
+	oc[0].nb = 0;
+	grf_lik_set_threads(L[0], 1);
 	for (s = 0; s < nstart; s++) {
 		r->evaluations += w.sres[s].evaluations;
 		r->starts++;
@@ -915,6 +1165,8 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		    "start (%s)", w.serr[0]);
 		goto out;
 	}
+	r->loglik = best;
+	unidentified(&oc[0], r);
 	/* refresh the state at the optimum */
 	if ((rc = grf_lik_eval(L[0], r->theta, &r->loglik, NULL, e)) != RQ_OK)
 		goto out;
@@ -924,7 +1176,13 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		double wb = (r->hi[j] - r->lo[j]) * BOUND_EPS;
 		r->on_bound[j] = r->theta[j] <= r->lo[j] + wb ||
 		    r->theta[j] >= r->hi[j] - wb;
-		if (r->on_bound[j])
+		if (r->unidentified & (1u << j))
+			warnf(r, "%s is not identified by the data: its profile "
+			    "likelihood is flat up to its %s bound (%.6g), where it is "
+			    "kept", grf_kernel_param_name(grf_lik_kernel(L[0]), j,
+			    name), r->theta[j] <= r->lo[j] + wb ? "lower" : "upper",
+			    exp(r->theta[j]));
+		else if (r->on_bound[j])
 			warnf(r, "%s is on its %s bound (%.6g)", j == r->np ?
 			    "log_nugget" : grf_kernel_param_name(grf_lik_kernel(L[0]),
 			    j, name), r->theta[j] <= r->lo[j] + wb ? "lower" : "upper",
@@ -975,6 +1233,9 @@ out:
 	for (t = 0; t < GRF_FIT_MAXTHREADS; t++)
 		grf_lik_free(L[t]);
 	free(w.sx);
+	free(w.bx);
+	free(w.bf);
+	free(w.bfc);
 	free(w.sres);
 	free(w.src);
 	free(w.serr);
@@ -1118,8 +1379,10 @@ grf_fit_report(const grf_fit *r, const grf_fit_opts *o, double unit,
 	if ((rc = kv_set(meta, "loo", buf, e)) ||
 	    (rc = kv_setf(meta, e, "n", "%zu", r->n)) ||
 	    (rc = kv_setf(meta, e, "n_params", "%d", r->kparams)) ||
-	    (rc = kv_set(meta, "optimizer", "projected BFGS, box bounds, "
-	    "log-parameters", e)) ||
+	    (rc = kv_set(meta, "optimizer", r->path == GRF_PATH_DENSE &&
+	    r->n <= FISHER_MAXN ? "projected Fisher scoring with a secant "
+	    "correction, box bounds, log-parameters" : "projected BFGS, box "
+	    "bounds, log-parameters", e)) ||
 	    (rc = kv_setf(meta, e, "iterations", "%d", r->iterations)) ||
 	    (rc = kv_setf(meta, e, "evaluations", "%d", r->evaluations)) ||
 	    (rc = kv_setf(meta, e, "grad_norm", "%.3g", r->grad_norm)) ||
@@ -1138,6 +1401,25 @@ grf_fit_report(const grf_fit *r, const grf_fit_opts *o, double unit,
 	csvio_fmt_double(buf, r->jitter);
 	if ((rc = kv_set(meta, "jitter", buf, e)))
 		return rc;
+	if (r->unidentified) {
+		/* the natural names: ell_y for log_ell_y */
+		grf_kernel k;
+		char nm[32];
+		size_t len = 0;
+		int j;
+		grf_kernel_init(&k, r->kind, r->dim);
+		buf[0] = '\0';
+		for (j = 0; j < r->npar && j < 32; j++)
+			if (r->unidentified & (1u << j)) {
+				const char *p = grf_kernel_param_name(&k, j, nm);
+				if (strncmp(p, "log_", 4) == 0)
+					p += 4;
+				len += (size_t)snprintf(buf + len, sizeof buf - len, "%s%s",
+				    len ? "," : "", p);
+			}
+		if ((rc = kv_set(meta, "unidentified", buf, e)))
+			return rc;
+	}
 	if (r->warnings[0] && (rc = kv_set(meta, "warnings", r->warnings, e)))
 		return rc;
 	return kv_set(meta, "units", "m", e);

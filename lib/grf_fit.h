@@ -19,6 +19,7 @@
 
 #define GRF_MAX_PAR (GRF_MAX_KPAR + 1)
 #define GRF_FIT_MAXTHREADS 64
+#define GRF_FIT_MAXWARM 1
 
 typedef struct grf_fit_opts {
 	grf_kind kind;
@@ -29,14 +30,23 @@ typedef struct grf_fit_opts {
 	int restarts;         /* random starts besides the data-driven one */
 	uint64_t seed;
 	int profile;          /* compute profile intervals of the ell_d */
-	int threads;          /* worker threads for starts and profiles; the
-	                         result does not depend on it */
+	int threads;          /* threads inside each evaluation (the starts
+	                         run one after another) and across the
+	                         profile ends; the result does not depend on
+	                         it */
+	/* Nested kernels (matern: nu free; nn-full) start from the best
+	 * optimum of the special cases they contain (matern12/32/52; nn):
+	 * fits of those given here are used (kind, mean and nugget
+	 * treatment must match), the missing ones are fitted first. */
+	const struct grf_fit *nest[3];
+	int nnest;
 	/* progress messages (-v), when set */
 	void (*progress)(void *ctx, const char *msg);
 	void *ctx;
 } grf_fit_opts;
 
-typedef struct grf_fit {
+typedef struct grf_fit grf_fit;
+struct grf_fit {
 	grf_kind kind;
 	grf_mean mean;
 	int dim;
@@ -63,8 +73,11 @@ typedef struct grf_fit {
 	grf_path path;
 	size_t nx, ny;
 	double jitter;
+	/* bit j: theta[j] (a length-scale) is not identified: its profile
+	 * is flat up to the bound it is kept at */
+	unsigned unidentified;
 	char warnings[2048];             /* "; "-separated, "" if none */
-} grf_fit;
+};
 
 /* Fits d (n >= 3 distinct points with non-constant values) under o.
  * Returns RQ_OK or RQ_EDATA / RQ_ECOMPUTE with a message. */

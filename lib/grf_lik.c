@@ -24,6 +24,7 @@
 #include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -66,7 +67,17 @@ struct grf_lik {
 	int dk_ok;
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
+	int threads;                  /* dense: threads inside an evaluation */
 };
+
+/* Threads inside one dense evaluation: the O(n^2) kernel loops (the
+ * fill of K and the gradient's pair sums, where the kernel's own cost
+ * lies: exp, K_nu, asin) are cut into PAR_BLOCKS column blocks of equal
+ * pair counts, fixed whatever the number of threads; each block sums its
+ * own part of the gradient and the parts are added in block order, so
+ * the result has the same bits for any thread count.  The Fisher
+ * information's products K^-1 dK_a and traces are split by parameter. */
+#define PAR_BLOCKS 16
 
 static int
 cmp_double(const void *a, const void *b)
@@ -343,13 +354,14 @@ small_spd_solve(double *A, double *rhs, int q)
 }
 
 /* ======================= dense ======================= */
+/* Column j0 .. j1-1 of the lower triangle of K (diag added). */
 static void
-fill_dense(grf_lik *L, double diag)
+fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 {
 	const grf_data *d = L->d;
 	size_t n = d->n, i, j;
 
-	for (j = 0; j < n; j++) {
+	for (j = j0; j < j1; j++) {
 		const double *xj = d->x + j * (size_t)d->dim;
 		for (i = j; i < n; i++)
 			L->K[i + n * j] = grf_kernel_eval(&L->k,
@@ -358,12 +370,138 @@ fill_dense(grf_lik *L, double diag)
 	}
 }
 
+/* Gradient pair sums over columns j0 .. j1-1 into g[0..np-1]: tr(W dK)
+ * / 2 with W = alpha alpha' - K^-1 (K holds K^-1), keeping dK when the
+ * Fisher information is wanted. */
+static void
+grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum)
+{
+	const grf_data *d = L->d;
+	size_t n = d->n, i, j;
+	int c, np = L->k.np;
+
+	for (c = 0; c < np; c++)
+		gsum[c] = 0;
+	for (j = j0; j < j1; j++) {
+		const double *xj = d->x + j * (size_t)d->dim;
+		for (i = j; i < n; i++) {
+			double g[GRF_MAX_KPAR], w = L->alpha[i] * L->alpha[j] -
+			    L->K[i + n * j];
+			if (i == j)
+				w *= 0.5;
+			grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj, g);
+			for (c = 0; c < np; c++)
+				gsum[c] += w * g[c];
+			if (L->dK)   /* kept for the Fisher information */
+				for (c = 0; c < np; c++)
+					L->dK[(size_t)c * n * n + i + n * j] =
+					    L->dK[(size_t)c * n * n + j + n * i] = g[c];
+		}
+	}
+}
+
+struct par_job {
+	grf_lik *L;
+	int what;                 /* 0 fill, 1 gradient, 2 Fisher products */
+	double diag;
+	size_t cut[PAR_BLOCKS + 1];
+	double part[PAR_BLOCKS][GRF_MAX_KPAR];
+	int nt, t;
+};
+
+static void fisher_product(grf_lik *L, int a);
+
+static void
+par_run(struct par_job *p, int t)
+{
+	int b;
+
+	if (p->what == 2) {
+		for (b = t; b < p->L->k.np; b += p->nt)
+			fisher_product(p->L, b);
+		return;
+	}
+	for (b = t; b < PAR_BLOCKS; b += p->nt)
+		if (p->what == 0)
+			fill_cols(p->L, p->diag, p->cut[b], p->cut[b + 1]);
+		else
+			grad_cols(p->L, p->cut[b], p->cut[b + 1], p->part[b]);
+}
+
+struct par_arg {
+	struct par_job *p;
+	int t;
+};
+
+static void *
+par_main(void *arg)
+{
+	struct par_arg *a = arg;
+
+	par_run(a->p, a->t);
+	return NULL;
+}
+
+/* Runs job p on L->threads threads (the calling one among them). */
+static void
+par_exec(grf_lik *L, struct par_job *p)
+{
+	pthread_t th[GRF_LIK_MAXTHREADS];
+	struct par_arg a[GRF_LIK_MAXTHREADS];
+	size_t n = L->d->n, j = 0;
+	int t, nt = L->threads > 1 ? L->threads : 1, started = 0, b;
+	double total = 0.5 * (double)n * (double)(n + 1), acc = 0;
+
+	/* blocks of about equal pair counts: column j has n - j pairs */
+	p->cut[0] = 0;
+	for (b = 1; b < PAR_BLOCKS; b++) {
+		double want = total * b / PAR_BLOCKS;
+		while (j < n && acc + (double)(n - j) <= want)
+			acc += (double)(n - j++);
+		p->cut[b] = j;
+	}
+	p->cut[PAR_BLOCKS] = n;
+	p->L = L;
+	p->nt = nt;
+	for (t = 1; t < nt; t++) {
+		a[t].p = p;
+		a[t].t = t;
+		if (pthread_create(&th[t], NULL, par_main, &a[t]) != 0)
+			break;
+		started = t;
+	}
+	/* threads that could not start: their blocks run here */
+	for (t = 0; t < nt; t++)
+		if (t == 0 || t > started)
+			par_run(p, t);
+	for (t = 1; t <= started; t++)
+		pthread_join(th[t], NULL);
+}
+
+static void
+fill_dense(grf_lik *L, double diag)
+{
+	struct par_job p;
+
+	p.what = 0;
+	p.diag = diag;
+	par_exec(L, &p);
+}
+
+int
+grf_lik_set_threads(grf_lik *L, int threads)
+{
+	L->threads = threads < 1 ? 1 : threads > GRF_LIK_MAXTHREADS ?
+	    GRF_LIK_MAXTHREADS : threads;
+	return L->threads;
+}
+
 static int
 eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
     rq_err *e)
 {
 	const grf_data *d = L->d;
-	size_t n = d->n, i, j;
+	size_t n = d->n, i;
 	double scale = L->k.sigma2 + s2, jit = 0, logdet = 0, quad = 0;
 	int q = L->q, c, a, np = L->k.np;
 
@@ -432,21 +570,13 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	L->have_inverse = 1;
 	for (c = 0; c < L->npar; c++)
 		grad[c] = 0;
-	for (j = 0; j < n && (mask & ((1u << np) - 1)); j++) {
-		const double *xj = d->x + j * (size_t)d->dim;
-		for (i = j; i < n; i++) {
-			double g[GRF_MAX_KPAR], w = L->alpha[i] * L->alpha[j] -
-			    L->K[i + n * j];
-			if (i == j)
-				w *= 0.5;
-			grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj, g);
+	if (mask & ((1u << np) - 1)) {
+		struct par_job p;
+		p.what = 1;
+		par_exec(L, &p);
+		for (a = 0; a < PAR_BLOCKS; a++)
 			for (c = 0; c < np; c++)
-				grad[c] += w * g[c];
-			if (L->dK)   /* kept for the Fisher information */
-				for (c = 0; c < np; c++)
-					L->dK[(size_t)c * n * n + i + n * j] =
-					    L->dK[(size_t)c * n * n + j + n * i] = g[c];
-		}
+				grad[c] += p.part[a][c];
 	}
 	L->dk_ok = L->dK != NULL;
 	if (L->est_nugget) {
@@ -742,6 +872,17 @@ grf_lik_loo(grf_lik *L, const double *theta, double *loo, rq_err *e)
 /* Dense Fisher information from the state of the last evaluation with
  * gradient (K holds K^-1, dK the derivative matrices): M_a = K^-1 dK_a,
  * I_ab = tr(M_a M_b) / 2; the nugget's M is s2 K^-1. */
+/* M_a = K^-1 dK_a (K holds the full symmetric K^-1). */
+static void
+fisher_product(grf_lik *L, int a)
+{
+	size_t n = L->d->n;
+
+	cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, (int)n, (int)n,
+	    1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
+	    L->Mf + (size_t)a * n * n, (int)n);
+}
+
 static int
 fisher_dense(grf_lik *L, double *info)
 {
@@ -755,10 +896,11 @@ fisher_dense(grf_lik *L, double *info)
 	for (j = 0; j < n; j++)
 		for (i = j + 1; i < n; i++)
 			L->K[j + n * i] = L->K[i + n * j];
-	for (a = 0; a < np; a++)
-		cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, (int)n, (int)n,
-		    1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
-		    L->Mf + (size_t)a * n * n, (int)n);
+	{
+		struct par_job p;
+		p.what = 2;
+		par_exec(L, &p);
+	}
 	if (npar > np)
 		for (i = 0; i < n * n; i++)
 			L->Mf[(size_t)np * n * n + i] = s2 * L->K[i];

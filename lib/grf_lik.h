@@ -114,6 +114,14 @@ void grf_lik_beta(const grf_lik *L, double *beta);
  * (R&W eq. 5.12; the mean coefficients held at their full-data value). */
 int grf_lik_loo(grf_lik *L, const double *theta, double *loo, rq_err *e);
 
+/* Dense path: threads used inside each evaluation (the kernel fill,
+ * the gradient's pair sums and the Fisher products; default 1, at most
+ * GRF_LIK_MAXTHREADS).  The results have the same bits for any number.
+ * Returns the number set.  Not thread-safe itself: one grf_lik is used by
+ * one caller at a time. */
+#define GRF_LIK_MAXTHREADS 16
+int grf_lik_set_threads(grf_lik *L, int threads);
+
 /* The largest jitter (added variance) any evaluation needed, 0 if none. */
 double grf_lik_jitter(const grf_lik *L);
 

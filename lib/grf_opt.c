@@ -26,6 +26,7 @@ grf_opt_status_name(grf_opt_status s)
 	case GRF_OPT_FTOL: return "no further decrease";
 	case GRF_OPT_MAXIT: return "iteration limit";
 	case GRF_OPT_LINESEARCH: return "line search failed";
+	case GRF_OPT_STOPPED: return "in a basin already found";
 	}
 	return "?";
 }
@@ -132,6 +133,32 @@ newton_step(int n, const double *A, const double *g, const int *fr,
 	return -1;
 }
 
+/* The curvature callback's matrix B (at the new point) made to satisfy
+ * the secant condition of the last step, B s = y, by one direct BFGS
+ * update (Nocedal & Wright eq. 6.19): B += y y' / y's - B s s' B / s'Bs.
+ * The expected information alone converges only linearly where it
+ * differs from the observed one (a misspecified model, real data); the
+ * update restores the curvature seen along the step, at no cost. */
+static void
+bfgs_direct(int n, double *B, const double *s, const double *y)
+{
+	double Bs[GRF_OPT_MAXN], sBs = 0, sy = 0;
+	int i, j;
+
+	for (i = 0; i < n; i++) {
+		Bs[i] = 0;
+		for (j = 0; j < n; j++)
+			Bs[i] += B[i * n + j] * s[j];
+		sBs += s[i] * Bs[i];
+		sy += s[i] * y[i];
+	}
+	if (!(sy > 1e-12) || !(sBs > 0))
+		return;
+	for (i = 0; i < n; i++)
+		for (j = 0; j < n; j++)
+			B[i * n + j] += y[i] * y[j] / sy - Bs[i] * Bs[j] / sBs;
+}
+
 static void
 identity(int n, double *H)
 {
@@ -147,8 +174,8 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
     grf_opt_fn fn, void *ctx, const grf_opt_opts *opts,
     grf_opt_result *res, rq_err *e)
 {
-	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL };
-	double Hx[GRF_OPT_MAXN * GRF_OPT_MAXN];
+	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL, NULL };
+	double Hx[GRF_OPT_MAXN * GRF_OPT_MAXN], Fx[GRF_OPT_MAXN * GRF_OPT_MAXN];
 	int have_hx = 0;
 	double H[GRF_OPT_MAXN * GRF_OPT_MAXN], g[GRF_OPT_MAXN], d[GRF_OPT_MAXN];
 	double xt[GRF_OPT_MAXN], gt[GRF_OPT_MAXN], s[GRF_OPT_MAXN], y[GRF_OPT_MAXN];
@@ -176,8 +203,10 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 		    "evaluated at the starting point");
 	res->evaluations = 1;
 	identity(n, H);
-	if (o.hess)
-		have_hx = o.hess(ctx, x, Hx) == 0;
+	if (o.hess) {
+		have_hx = o.hess(ctx, x, Fx) == 0;
+		memcpy(Hx, Fx, sizeof Hx);
+	}
 	for (it = 0; it < o.maxit; it++) {
 		double pg = free_set(n, x, g, lo, hi, fr), gd = 0, dmax = 0, t;
 		int k, ok = 0, tries;
@@ -188,8 +217,9 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 			goto done;
 		}
 		for (tries = 0; tries < 2 && !ok; tries++) {
-			if (tries == 0 && have_hx && newton_step(n, Hx, g, fr,
-			    o.maxstep, d) == 0)
+			if (tries == 0 && have_hx && (newton_step(n, Hx, g, fr,
+			    o.maxstep, d) == 0 || newton_step(n, Fx, g, fr,
+			    o.maxstep, d) == 0))
 				;   /* d = -Hx_ff^-1 g_f */
 			else    /* d = -H_ff g_f */
 			for (i = 0; i < n; i++) {
@@ -281,11 +311,19 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 		memcpy(x, xt, (size_t)n * sizeof *x);
 		memcpy(g, gt, (size_t)n * sizeof *g);
 		f = ft;
-		if (o.hess)
-			have_hx = o.hess(ctx, x, Hx) == 0;
+		if (o.hess) {
+			have_hx = o.hess(ctx, x, Fx) == 0;
+			memcpy(Hx, Fx, sizeof Hx);
+			if (have_hx)
+				bfgs_direct(n, Hx, s, y);
+		}
 		res->iterations = it + 1;
 		if (o.progress)
 			o.progress(ctx, it + 1, f, free_set(n, x, g, lo, hi, fr));
+		if (o.stop && o.stop(ctx, x, f)) {
+			res->status = GRF_OPT_STOPPED;
+			goto done;
+		}
 		if (stall >= FTOL_STALL) {
 			res->status = GRF_OPT_FTOL;
 			goto done;

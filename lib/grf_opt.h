@@ -37,17 +37,24 @@ typedef struct grf_opt_opts {
 	/* Optional curvature: an n x n symmetric positive definite
 	 * approximation H of the Hessian of f at the point of the most
 	 * recent fn call (e.g. the Fisher information of a likelihood).
-	 * When it returns 0 the step solves H_ff d = -g_f (a projected
-	 * Newton / Fisher-scoring step); otherwise, or when H_ff is not
-	 * positive definite, the BFGS step is used. */
+	 * When it returns 0 the step solves B_ff d = -g_f, B = H corrected
+	 * by one BFGS update so that B s = y holds on the last step (a
+	 * projected Newton / Fisher-scoring step with a secant
+	 * correction); otherwise, or when B_ff is not positive definite,
+	 * the BFGS step is used. */
 	int (*hess)(void *ctx, const double *x, double *H);
+	/* Optional: called after every accepted step; non-zero stops the
+	 * search with GRF_OPT_STOPPED (grf_fit: a restart that has entered
+	 * the basin of an optimum already found). */
+	int (*stop)(void *ctx, const double *x, double f);
 } grf_opt_opts;
 
 typedef enum grf_opt_status {
 	GRF_OPT_GTOL,       /* projected gradient small: a minimum */
 	GRF_OPT_FTOL,       /* f no longer decreases */
 	GRF_OPT_MAXIT,      /* iteration limit */
-	GRF_OPT_LINESEARCH  /* no decrease along the search direction */
+	GRF_OPT_LINESEARCH, /* no decrease along the search direction */
+	GRF_OPT_STOPPED     /* the stop callback asked to stop */
 } grf_opt_status;
 
 typedef struct grf_opt_result {
