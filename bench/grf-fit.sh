@@ -65,3 +65,44 @@ s=$(secs "$BIN/grf-fit" -o big.grf big.csv)
 printf '%-44s %8s s  ell %s (true 0.3,0.4), %s\n' "grf-fit (4 restarts, profile intervals)" "$s" "$(key ell big.grf)" "$(key path big.grf)"
 s=$(secs "$BIN/grf-fit" --restarts 0 --profile no -o big0.grf big.csv)
 printf '%-44s %8s s\n' "grf-fit --restarts 0 --profile no" "$s"
+
+# CPU time (user + system, all threads) of a command: the machine may be
+# shared, so wall-clock times mislead; CPU time and evaluation counts do not
+cpu() { /usr/bin/time -f '%U %S' -o c.txt "$@" > /dev/null 2> err.txt; awk '{ printf "%.2f", $1 + $2 }' c.txt; }
+sk_row() { # label file kernel restarts
+	$PY "$top/bench/peer_sklearn_fit.py" "$2" "$3" "$4" > sk.txt 2>/dev/null
+	printf '%-46s %8.2f s CPU %8s evals  log L %s\n' "$1" "$(sed -n 's/^cpu_seconds //p' sk.txt)" - "$(sed -n 's/^loglik //p' sk.txt)"
+}
+gf_row() { # label model-file cpu
+	printf '%-46s %8s s CPU %8s evals  log L %s\n' "$1" "$3" "$(key evaluations "$2")" "$(key loglik "$2")"
+}
+
+echo "== 4. a real road: the shipped Belgian block, 3 slices at the paper's spacing"
+echo "   (0.0762 m along, 1.2192 m apart, x 730..740 m, elevations less their mean),"
+echo "   and the same with the centre slice three times (ell_y unidentified)"
+"$BIN/road-to-rgr" -o bb.rgrd "$top/samples/roads/belgian_block.crg" 2> /dev/null
+"$BIN/road-to-rgr" -R 730/740/-1.2192/1.2192 -I 0.0762/1.2192 -f xyz bb.rgrd > bb.csv
+awk -F, '/^#/ || $1 == "x" { next } { n++; x[n] = $1; y[n] = $2; z[n] = $3; s += $3 }
+	END { print "x,y,z"; for (i = 1; i <= n; i++) printf "%s,%s,%.9g\n", x[i], y[i], z[i] - s / n }' bb.csv > bb3.csv
+awk -F, 'NR == 1 { print; next } $2 + 0 == 0 { printf "%s,-1.2192,%s\n%s,0,%s\n%s,1.2192,%s\n", $1, $3, $1, $3, $1, $3 }' bb3.csv > same3.csv
+for f in bb3 same3; do
+	for k in se matern32; do
+		c=$(cpu "$BIN/grf-fit" -k $k --restarts 5 --profile no -o $f.$k.grf $f.csv)
+		gf_row "grf-fit -k $k $f ($(($(wc -l < $f.csv) - 1)) pts), 6 starts" $f.$k.grf "$c"
+		u=$(key unidentified $f.$k.grf); [ -n "$u" ] && echo "   unidentified: $u (ell = $(key ell $f.$k.grf))"
+		[ $have_sk = 1 ] && sk_row "scikit-learn $k, n_restarts_optimizer=5" $f.csv $k 5
+	done
+done
+
+echo "== 5. scattered matern32, 400 points, 6 starts, no profiles"
+printf '# format = grf-model 1\n# kernel = matern32\n# dims = 2\n# mean = zero\n# sigma2 = 1\n# ell = 0.8,0.5\n# nugget = 0.01\nx,y,z\n' > m32.model
+"$BENCH/grfdraw" m32.model 5 random 400 10 4 > m32.csv
+c=$(cpu "$BIN/grf-fit" -k matern32 --restarts 5 --profile no -o m32.grf m32.csv)
+gf_row "grf-fit -k matern32 --restarts 5 --profile no" m32.grf "$c"
+if [ $have_sk = 1 ]; then
+	sk_row "scikit-learn matern32, n_restarts_optimizer=5" m32.csv matern32 5
+	echo "ratio (CPU): $(awk -v a="$(sed -n 's/^cpu_seconds //p' sk.txt)" -v b="$c" 'BEGIN { printf "%.0f", a / (b > 0.005 ? b : 0.005) }')x; optimum grf-fit - scikit-learn = $(awk -v a="$(key loglik m32.grf)" -v b="$(sed -n 's/^loglik //p' sk.txt)" 'BEGIN { printf "%.6g", a - b }')"
+fi
+
+echo "== 6. dense path: one evaluation with its gradient / (dpotrf + dpotri), 1 thread"
+for n in 400 600 1000; do "$BENCH/grflik_time" $n 3 1 ratio; done

@@ -5,7 +5,8 @@ anisotropic squared exponential or Matern 3/2 times a constant, plus white
 noise), its L-BFGS-B optimiser with n_restarts_optimizer restarts.
 
 usage: peer_sklearn_fit.py FILE.csv [se|matern32] [RESTARTS] [SEED]
-prints: seconds, log-likelihood, sigma2, ell..., nugget (one line each as
+prints: seconds (wall), cpu_seconds (this process, all threads),
+log-likelihood, sigma2, ell..., nugget (one line each as
 key value).  The CSV has columns x,y,z (or x,z) after # comment lines."""
 import sys, time
 import numpy as np
@@ -33,10 +34,13 @@ kernel = ConstantKernel(1.0, constant_value_bounds=(1e-10, 1e5)) * base + \
 gp = GaussianProcessRegressor(kernel=kernel, n_restarts_optimizer=restarts,
                               random_state=seed, normalize_y=False)
 t0 = time.time()
+c0 = time.process_time()
 gp.fit(X, y)
 t = time.time() - t0
+c = time.process_time() - c0
 k = gp.kernel_
 print("seconds", t)
+print("cpu_seconds", c)
 print("loglik", repr(gp.log_marginal_likelihood_value_))
 print("sigma2", repr(k.k1.k1.constant_value))
 for i, l in enumerate(np.atleast_1d(k.k1.k2.length_scale)):

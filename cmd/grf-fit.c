@@ -61,7 +61,7 @@ usage(FILE *fp)
 	    "  --path P     auto (default), dense or kronecker likelihood\n"
 	    "  --profile B  profile-likelihood intervals of the length-scales "
 	    "(default yes)\n"
-	    "  -j THREADS   threads for the starts and profiles (default: the "
+	    "  -j THREADS   threads in each evaluation and across profiles (default: the "
 	    "CPUs; the\n               result is the same for any number)\n"
 	    "  -o FILE      write the model to FILE atomically\n"
 	    "  -v           optimiser progress on standard error\n", fp);
