@@ -64,6 +64,13 @@
  * of the maximum up to its bound: the likelihood is flat there. */
 #define UNID_DLL 1e-3
 
+/* Kernels fitted by dense Fisher scoring (see grf_fit_run). */
+static int
+fisher_kind(grf_kind kind)
+{
+	return kind == GRF_MATERN || kind == GRF_NN || kind == GRF_NN_FULL;
+}
+
 struct objctx {
 	grf_lik *L;
 	rq_err err;
@@ -990,9 +997,9 @@ nested_start(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
 	return rc;
 }
 
-/* Length-scales the data do not identify: on a bound with a gradient
- * that would change log L by less than UNID_DLL over a unit of log ell,
- * or inside with a Fisher information below 1 / FLAT_SE^2 and a profile
+/* Length-scales the data do not identify: on a bound at the optimum
+ * (the profile rises or stays flat up to it: the data give no value,
+ * e.g. perfectly correlated slices, ell -> infinity), or inside with a Fisher information below 1 / FLAT_SE^2 and a profile
  * at a bound within UNID_DLL of the maximum (then the fit moves there,
  * the other parameters re-optimised).  Each is flagged in
  * r->unidentified (bit j for theta[j]) and kept at its bound. */
@@ -1017,10 +1024,10 @@ unidentified(struct objctx *oc, grf_fit *r)
 		int at = r->theta[j] <= r->lo[j] + wb ? -1 :
 		    r->theta[j] >= r->hi[j] - wb ? 1 : 0;
 		if (at) {
-			if (fabs(g[j]) < UNID_DLL) {
-				r->theta[j] = at < 0 ? r->lo[j] : r->hi[j];
-				r->unidentified |= 1u << j;
-			}
+			/* converged on it: the profile rises (or stays flat) up to
+			 * the bound, the data give no value */
+			r->theta[j] = at < 0 ? r->lo[j] : r->hi[j];
+			r->unidentified |= 1u << j;
 			continue;
 		}
 		if (!have_info || !(info[j * n + j] < 1 / (FLAT_SE * FLAT_SE)))
@@ -1081,9 +1088,13 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 			goto out;
 		oc[t].L = L[t];
 		/* dense Fisher scoring where a kernel evaluation costs much
-		 * more than the O(npar n^3) information (Matern with nu,
-		 * nn-full) and n is small enough to keep npar n^2 matrices */
-		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN) {
+		 * more than the O(npar n^3) information (Matern with nu, nn,
+		 * nn-full: K_nu, asin) and n is small enough to keep npar n^2
+		 * matrices; for the others an information costs 3 to 4
+		 * evaluations with gradient (measured in CPU time, n = 603)
+		 * and BFGS is cheaper */
+		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN &&
+		    fisher_kind(o->kind)) {
 			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
 				goto out;
 			oc[t].fisher = 1;
@@ -1380,7 +1391,7 @@ grf_fit_report(const grf_fit *r, const grf_fit_opts *o, double unit,
 	    (rc = kv_setf(meta, e, "n", "%zu", r->n)) ||
 	    (rc = kv_setf(meta, e, "n_params", "%d", r->kparams)) ||
 	    (rc = kv_set(meta, "optimizer", r->path == GRF_PATH_DENSE &&
-	    r->n <= FISHER_MAXN ? "projected Fisher scoring with a secant "
+	    r->n <= FISHER_MAXN && fisher_kind(r->kind) ? "projected Fisher scoring with a secant "
 	    "correction, box bounds, log-parameters" : "projected BFGS, box "
 	    "bounds, log-parameters", e)) ||
 	    (rc = kv_setf(meta, e, "iterations", "%d", r->iterations)) ||

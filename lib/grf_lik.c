@@ -878,8 +878,9 @@ fisher_product(grf_lik *L, int a)
 {
 	size_t n = L->d->n;
 
-	cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, (int)n, (int)n,
-	    1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
+	/* dgemm on the full matrix: OpenBLAS's dsymm is about twice slower */
+	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)n,
+	    (int)n, 1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
 	    L->Mf + (size_t)a * n * n, (int)n);
 }
 

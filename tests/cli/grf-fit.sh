@@ -138,4 +138,17 @@ expect 2 '--nugget: auto or a variance' "negative nugget" $F --nugget -1 d.se.cs
 expect 2 '--table needs -k all' "--table without -k all" $F --table t.csv d.se.csv
 expect 2 'Kronecker path needs' "--path kronecker on scattered data" $F --path kronecker d.se.csv
 check "a failed fit leaves no -o file" sh -c "$F -o bad.grf two.csv 2>/dev/null; test ! -e bad.grf"
+# --- the shipped Belgian block: nested kernels never below their special
+# cases (nn-full contains nn, matern with nu free matern12/32/52)
+road-to-rgr -o bb.rgrd "$RQ_TOP/samples/roads/belgian_block.crg" 2> /dev/null
+road-to-rgr -R 730/733/-1.2/1.2 -I 0.05/1.2 -f xyz bb.rgrd > bb.csv
+$F -k all --mean const --restarts 1 --profile no --table bb-rank.csv -o bb.grf bb.csv 2> bb.err
+llk() { awk -F, -v k="$1" '$2 == k { print $3 }' bb-rank.csv; }
+atleast() { # a b: a >= b - 1e-9 |b|
+	awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && b != "" && a >= b - 1e-9 * (b < 0 ? -b : b)) }'
+}
+check "Belgian block -k all: nn-full ($(llk nn-full)) >= nn ($(llk nn))" atleast "$(llk nn-full)" "$(llk nn)"
+for k in matern12 matern32 matern52; do
+	check "Belgian block -k all: matern ($(llk matern)) >= $k ($(llk $k))" atleast "$(llk matern)" "$(llk $k)"
+done
 finish

@@ -6,7 +6,12 @@
  * well-identified parameter; the result does not depend on the number of
  * threads (bit for bit); duplicates are merged or found; a model file
  * written and read back is the same model; bad model files are refused
- * with the key named.
+ * with the key named; nested kernels are never below the special cases
+ * they contain (matern >= matern12/32/52, nn-full >= nn); the optimiser's
+ * evaluation counts stay under stated bounds on a well-posed and an
+ * ill-posed problem; a length-scale the data cannot identify (three
+ * identical slices) is flagged, kept at its bound, and the rest of the
+ * fit matches an independent maximisation with it fixed there.
  */
 #include <lapacke.h>
 #include <math.h>
@@ -17,6 +22,11 @@
 #include "grf_model.h"
 #include "rng.h"
 #include "tap.h"
+
+/* Upper bounds of the (deterministic) evaluation counts: a regression
+ * of the optimiser shows here */
+#define EVAL_WELL_POSED 40
+#define EVAL_ILL_POSED 400
 
 /* n points in [0, X] x [0, Y] and a draw of kernel k plus noise. */
 static grf_data
@@ -55,6 +65,7 @@ test_beats_truth(void)
 		{ 0.7, -0.1, -0.3 }, { 0.7, -0.3, -0.5 }, { 0.7, -0.2, -0.5, 0.2 },
 		{ 0.7, 0, 0.4, 0 }, { 0.7, 0, 0.3, 0.4, -0.2, 0.4, 0 },
 	};
+	static grf_fit rs[GRF_NKINDS];
 	int kind;
 
 	for (kind = 0; kind < GRF_NKINDS; kind++) {
@@ -64,7 +75,7 @@ test_beats_truth(void)
 		grf_fit_opts o = { .kind = (grf_kind)kind, .est_nugget = 1,
 			.restarts = 1, .seed = 3, .threads = 2 };
 		double th[GRF_MAX_PAR], ll0;
-		int nn = kind == GRF_NN || kind == GRF_NN_FULL, j;
+		int nn = kind == GRF_NN || kind == GRF_NN_FULL, j, rc;
 		grf_data d;
 		rq_err e;
 
@@ -77,6 +88,19 @@ test_beats_truth(void)
 		    0, &e);
 		grf_lik_eval(L, th, &ll0, NULL, &e);
 		grf_lik_free(L);
+		/* the nested kernels: the fits of their special cases on the
+		 * same data (and for matern also fitted afresh, below) */
+		if (kind == GRF_MATERN || kind == GRF_NN_FULL) {
+			int sub;
+			for (sub = kind == GRF_MATERN ? GRF_M12 : GRF_NN;
+			    sub <= (kind == GRF_MATERN ? GRF_M52 : GRF_NN); sub++) {
+				grf_fit_opts so = o;
+				so.kind = (grf_kind)sub;
+				if (grf_fit_run(&d, &so, &rs[sub], &e) != RQ_OK)
+					continue;
+				o.nest[o.nnest++] = &rs[sub];
+			}
+		}
 		if (!OK(grf_fit_run(&d, &o, &r, &e) == RQ_OK, "%s: fit runs%s%s",
 		    grf_kind_name((grf_kind)kind), "", "")) {
 			printf("# %s\n", e.msg);
@@ -91,6 +115,21 @@ test_beats_truth(void)
 		OK(j == r.npar && isfinite(r.aic) && isfinite(r.bic) &&
 		    isfinite(r.loo) && r.kparams == r.npar, "%s: finite "
 		    "estimates, AIC, BIC, LOO", grf_kind_name((grf_kind)kind));
+		for (j = 0; j < o.nnest; j++)
+			OK(r.loglik >= o.nest[j]->loglik - 1e-9 * fabs(r.loglik),
+			    "%s: log L %.8f >= %.8f of %s, the special case it "
+			    "contains", grf_kind_name((grf_kind)kind), r.loglik,
+			    o.nest[j]->loglik, grf_kind_name(o.nest[j]->kind));
+		if (kind == GRF_MATERN) {
+			/* without the special cases given: fitted inside */
+			grf_fit r2;
+			o.nnest = 0;
+			rc = grf_fit_run(&d, &o, &r2, &e);
+			OK(rc == RQ_OK && fabs(r2.loglik - r.loglik) <= 1e-6 *
+			    fabs(r.loglik),
+			    "matern: fitting its special cases itself, the same "
+			    "optimum (%.8f, %.8f)", r2.loglik, r.loglik);
+		}
 		free(d.x);
 		free(d.y);
 	}
@@ -244,11 +283,119 @@ test_model_io(void)
 	}
 }
 
+/* -log L and gradient for grf_opt, on a grf_lik */
+static int
+negll(void *c, const double *x, double *f, double *g)
+{
+	grf_lik *L = c;
+	double ll, gr[GRF_MAX_PAR];
+	rq_err e;
+	int j;
+
+	if (grf_lik_eval(L, x, &ll, gr, &e) != RQ_OK)
+		return 1;
+	*f = -ll;
+	for (j = 0; j < grf_lik_npar(L); j++)
+		g[j] = -gr[j];
+	return 0;
+}
+
+/* Evaluation counts (deterministic) as upper bounds: a well-posed
+ * matern32 on scattered points, and three identical slices, where the
+ * cross-track length-scale is not identified (the likelihood only grows
+ * towards perfect correlation): flagged, kept at its upper bound, and
+ * the other parameters and log L those of a maximisation (plain BFGS,
+ * tight tolerance) with it fixed there. */
+static void
+test_evaluations_and_unidentified(void)
+{
+	grf_kernel k;
+	double th[3] = { log(0.5), log(0.7), log(0.9) }, x[GRF_MAX_PAR];
+	double lo[GRF_MAX_PAR], hi[GRF_MAX_PAR];
+	grf_fit r;
+	grf_fit_opts o = { .kind = GRF_M32, .est_nugget = 1, .restarts = 0,
+		.seed = 5, .threads = 2 };
+	grf_opt_opts oo = { .maxit = 2000, .gtol = 1e-7, .ftol = 1e-15 };
+	grf_opt_result res;
+	grf_data d, s;
+	grf_lik *L;
+	rq_err e;
+	size_t i, nx = 60;
+	int j, iy = 2, rc;
+
+	grf_kernel_init(&k, GRF_M32, 2);
+	grf_kernel_set(&k, th);
+	d = draw(&k, 0.005, 150, 10, 4, 91);
+	rc = grf_fit_run(&d, &o, &r, &e);
+	OK(rc == RQ_OK && r.evaluations <= EVAL_WELL_POSED && !r.unidentified,
+	    "well posed (matern32, 150 scattered points, 1 start): %d "
+	    "evaluations (at most %d), nothing unidentified", r.evaluations,
+	    EVAL_WELL_POSED);
+	o.restarts = 4;
+	rc = grf_fit_run(&d, &o, &r, &e);
+	OK(rc == RQ_OK && r.evaluations <= 5 * EVAL_WELL_POSED,
+	    "  5 starts: %d evaluations (at most %d: restarts stop in the "
+	    "basin found)", r.evaluations, 5 * EVAL_WELL_POSED);
+	free(d.x);
+	free(d.y);
+
+	/* three identical slices 1.2192 m apart (the paper's spacing) of a
+	 * matern32 profile */
+	s.n = 3 * nx;
+	s.dim = 2;
+	s.x = malloc(2 * s.n * sizeof(double));
+	s.y = malloc(s.n * sizeof(double));
+	grf_kernel_init(&k, GRF_M32, 2);
+	th[2] = log(1e3);   /* a profile: no cross-track variation */
+	grf_kernel_set(&k, th);
+	d = draw(&k, 0.005, nx, 10, 0, 92);
+	for (i = 0; i < s.n; i++) {
+		s.x[2 * i] = d.x[2 * (i / 3)];
+		s.x[2 * i + 1] = 1.2192 * (double)(i % 3);
+		s.y[i] = d.y[i / 3];
+	}
+	free(d.x);
+	free(d.y);
+	o.restarts = 2;
+	o.profile = 1;
+	rc = grf_fit_run(&s, &o, &r, &e);
+	if (!OK(rc == RQ_OK, "identical slices: fit runs"))
+		return;
+	OK(r.unidentified == 1u << iy && r.theta[iy] == r.hi[iy] &&
+	    strstr(r.warnings, "log_ell_y is not identified") != NULL,
+	    "identical slices: ell_y unidentified, kept at its upper bound "
+	    "(%.4g m), warned (%s)", exp(r.theta[iy]), r.warnings);
+	OK(r.evaluations <= EVAL_ILL_POSED, "  %d evaluations with 3 starts "
+	    "and profiles (at most %d)", r.evaluations, EVAL_ILL_POSED);
+	OK(r.profiled && isinf(r.ell_hi[1]) && r.ell_lo[1] > 0,
+	    "  its profile interval unbounded above only (%.4g .. %g)",
+	    r.ell_lo[1], r.ell_hi[1]);
+	grf_lik_new(&L, &s, GRF_M32, GRF_MEAN_ZERO, GRF_PATH_DENSE, 1, 0, &e);
+	memcpy(x, r.theta, sizeof x);
+	memcpy(lo, r.lo, sizeof lo);
+	memcpy(hi, r.hi, sizeof hi);
+	lo[iy] = hi[iy] = r.hi[iy];
+	for (j = 0; j < r.npar; j++)   /* from elsewhere than the fit */
+		if (j != iy)
+			x[j] += 0.3;
+	grf_opt_minimize(r.npar, x, lo, hi, negll, L, &oo, &res, &e);
+	NEAR(-res.f, r.loglik, 1e-6 * fabs(r.loglik), "  log L the same as "
+	    "with ell_y fixed at its bound");
+	for (j = 0; j < r.npar; j++)
+		if (j != iy)
+			NEAR(x[j], r.theta[j], 5e-3, "  log-parameter %d the same as "
+			    "with ell_y fixed at its bound", j);
+	grf_lik_free(L);
+	free(s.x);
+	free(s.y);
+}
+
 int
 main(void)
 {
 	test_beats_truth();
 	test_profile_and_threads();
+	test_evaluations_and_unidentified();
 	test_duplicates();
 	test_model_io();
 	return tap_done();
