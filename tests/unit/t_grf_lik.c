@@ -138,6 +138,21 @@ test_gradients(void)
 					OK(0, "new: %s", e.msg);
 					continue;
 				}
+				if (!path) {
+					/* the threaded evaluation: the same bits as one
+					 * thread, then checked against differences */
+					double g1[GRF_MAX_KPAR + 1], g3[GRF_MAX_KPAR + 1];
+					double l1, l3;
+					random_theta(L, th);
+					grf_lik_eval(L, th, &l1, g1, &e);
+					grf_lik_set_threads(L, 3);
+					grf_lik_eval(L, th, &l3, g3, &e);
+					OK(memcmp(&l1, &l3, sizeof l1) == 0 && memcmp(g1, g3,
+					    (size_t)grf_lik_npar(L) * sizeof *g1) == 0,
+					    "%s, mean %s, dense: 3 threads give the same "
+					    "log L and gradient as 1, bit for bit",
+					    grf_kind_name((grf_kind)kind), mean_name[mean]);
+				}
 				for (t = 0; t < 3; t++) {
 					random_theta(L, th);
 					w = grad_error(L, th, &wj);
