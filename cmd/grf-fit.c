@@ -61,7 +61,7 @@ usage(FILE *fp)
 	    "  --path P     auto (default), dense or kronecker likelihood\n"
 	    "  --profile B  profile-likelihood intervals of the length-scales "
 	    "(default yes)\n"
-	    "  -j THREADS   threads for the starts and profiles (default: the "
+	    "  -j THREADS   threads in each evaluation and across profiles (default: the "
 	    "CPUs; the\n               result is the same for any number)\n"
 	    "  -o FILE      write the model to FILE atomically\n"
 	    "  -v           optimiser progress on standard error\n", fp);
@@ -350,8 +350,14 @@ main(int argc, char **argv)
 		die_err(&e);
 	if (all) {
 		for (i = 0; i < GRF_NKINDS; i++) {
+			int k2;
 			rk[nk].kind = (grf_kind)i;
 			o.kind = (grf_kind)i;
+			/* nested kernels start from their special cases' optima */
+			for (k2 = 0, o.nnest = 0; k2 < nk && o.nnest < 3; k2++)
+				if (rk[k2].ok && (rk[k2].kind == GRF_NN ||
+				    (rk[k2].kind >= GRF_M12 && rk[k2].kind <= GRF_M52)))
+					o.nest[o.nnest++] = &rk[k2].fit;
 			rk[nk].ok = memory_refusal(&d, o.kind, &o, &e) == 0 &&
 			    grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
 			if (!rk[nk].ok)
