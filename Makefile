@@ -9,12 +9,12 @@ CC      ?= cc
 SAN     ?= 0
 WERROR  ?= 1
 
-# Debian packages the build needs; the peers the tests compare with and
+# Debian packages the build and the study's figures (gnuplot) need; the peers the tests compare with and
 # the tools some tests use (groff: man pages, clang: fuzzing, time: bench,
 # valgrind: make memcheck).
 DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
-            librandom123-dev
+            librandom123-dev gnuplot-nox
 DEB_PEERS = python3 python3-numpy python3-scipy python3-sklearn \
             r-cran-randomfields groff-base clang time gnuplot-nox parallel \
             slurm-wlm munge valgrind libsimbody-dev g++
@@ -175,7 +175,8 @@ DEPCHECK_LIBS = -lz -lcsv -llapacke -lopenblas -lfftw3 $(SUNDIALS_LIBS) -lm
 depcheck:
 	@printf $(DEPCHECK_SRC) | $(CC) -I/usr/include/suitesparse -x c - \
 	    -o /dev/null $(DEPCHECK_LIBS) \
-	    2>/dev/null || $(MAKE) --no-print-directory deps
+	    2>/dev/null && command -v gnuplot > /dev/null || \
+	    $(MAKE) --no-print-directory deps
 
 deps:
 	@if [ "$$(id -u)" = 0 ]; then \
@@ -217,6 +218,7 @@ study:
 	@echo "study: $${OUT:-out/study}/report.html"
 
 study-density:
+	@$(MAKE) --no-print-directory depcheck
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory -f samples/study/Makefile BIN=$(BIN) study-density
 
