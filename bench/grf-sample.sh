@@ -18,7 +18,8 @@
 # 5 cm (fft se, stream ou), under a 35 m x 3.2 m road at 2 cm x 5 cm,
 # and under 32 M nodes at 1 cm x 2 cm (stream ou); 400 scattered points
 # under 20 m x 3 m at 5 cm (--mean, --std, one draw; scikit-learn's
-# predict and the R peers beside it).  CPU seconds are user + system
+# predict and the R peers beside it); --std with 2412 data on the
+# lattice of the mile.  CPU seconds are user + system
 # from rusage (/usr/bin/time): the machine may be shared.
 # GRF_SAMPLE_PARTS (default "ns mile off") picks the parts.
 set -eu
@@ -161,6 +162,12 @@ one "35x3.2 m 2x5 cm, paper, --mean --std" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05
 one "400 scattered 20x3 m 5 cm, --mean" -m sse.grf -R 0/20/0/3 -I 0.05 --mean -o road.rgrd
 one "400 scattered 20x3 m 5 cm, --std" -m sse.grf -R 0/20/0/3 -I 0.05 --std -o road.rgrd
 one "400 scattered 20x3 m 5 cm, 1 draw" -m sse.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
+# many data on the lattice over a long road: three lines every 2 m along
+# the mile (2412 data); the full O(N n^2) --std sum would be ~6000 s
+awk 'BEGIN { print "x,y,z"; for (k = 0; k < 804; k++) { x = 1 + 2 * k
+	printf "%.2f,0.8,%.6f\n%.2f,2,%.6f\n%.2f,3.2,%.6f\n", x, 2.1 + 0.02 * sin(x), x, 2.1 - 0.01 * cos(x), x, 2.1 + 0.015 * sin(2 * x) } }' > many.csv
+model se many.csv > mse.grf
+one "mile 2x5 cm, 2412 data on lattice, --std" -m mse.grf -R 0/1609.344/0/4 -I 0.02/0.05 --std -o road.rgrd
 echo "peers on the 400 scattered points (20 x 3 m at 5 cm, 24461 nodes; wall, CPU s)"
 if [ $have_sk = 1 ]; then
 	peer "sklearn predict mean+std" 24461 $PY "$top/bench/peer_sklearn_sample.py" 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG predict

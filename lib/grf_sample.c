@@ -70,8 +70,6 @@
  * embedding, whose y padding doubles both; beyond it the dense product
  * costs more than the y transforms. */
 #define FFT_SEP_MAX_NY 512
-/* Nodes per block of the kriging variance (n x block scratch). */
-#define STD_BLOCK 256
 #define MIB (1024.0 * 1024.0)
 /* Workspace arrays from this size on are given huge pages. */
 #define HUGE_MIN_BYTES (8u << 20)
@@ -2331,9 +2329,9 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 	return RQ_OK;
 }
 
-/* --std with data off the lattice: the kriging variance's reduction
- * k_S^T A^-1_SS k_S over the data S within the kernel's reach of each
- * x-slice only (A = K_DD + nugget I, A^-1 once by dpotri), O(N s^2)
+/* --std (fft and stream, on or off the lattice): the kriging
+ * variance's reduction k_S^T A^-1_SS k_S over the data S within the
+ * kernel's reach of each x-slice only (A = K_DD + nugget I, A^-1 once by dpotri), O(N s^2)
  * for s data within reach instead of O(N n^2).  The data left out have
  * |k| <= tol sigma2, so the reduction's error is at most tol sigma2
  * ||A^-1||_1 (2 ||k_S||_1 + n tol sigma2) <= tol sigma2^2 ||A^-1||_1
@@ -2439,8 +2437,8 @@ out:
 int
 grf_sampler_std(const grf_sampler *s, double *out, rq_err *e)
 {
-	double *v, *B = NULL, x[GRF_MAX_DIM];
-	size_t i, j, ix, n = s->n, nf = s->nf;
+	double *v, x[GRF_MAX_DIM];
+	size_t i, ix, nf = s->nf;
 	double nug = s->o.with_noise ? s->m->nugget : 0;
 
 	if (!(v = malloc(nf * sizeof *v)))
@@ -2452,35 +2450,13 @@ grf_sampler_std(const grf_sampler *s, double *out, rq_err *e)
 			node_x(s, i, x);
 			v[i] = grf_kernel_eval(&s->k, x, x, NULL);
 		}
-		if (s->off && n) {
+		if (s->n) {
 			int rc = std_local(s, v, e);
 			if (rc) {
 				free(v);
 				return rc;
 			}
-			n = 0;   /* done */
 		}
-		/* var_i = k(x_i, x_i) - |L^-1 k_D(x_i)|^2, blocks of nodes */
-		if (n && !(B = malloc(n * STD_BLOCK * sizeof *B))) {
-			free(v);
-			return oom(e);
-		}
-		for (i = 0; n && i < nf; i += STD_BLOCK) {
-			size_t b = nf - i < STD_BLOCK ? nf - i : STD_BLOCK, q;
-			for (q = 0; q < b; q++) {
-				node_x(s, i + q, x);
-				for (j = 0; j < n; j++)
-					B[j + q * n] = grf_kernel_eval(&s->k,
-					    s->xd + j * s->dim, x, NULL);
-			}
-			cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower,
-			    CblasNoTrans, CblasNonUnit, (int)n, (int)b, 1.0,
-			    s->Ld, (int)n, B, (int)n);
-			for (q = 0; q < b; q++)
-				v[i + q] -= cblas_ddot((int)n, B + q * n, 1,
-				    B + q * n, 1);
-		}
-		free(B);
 	}
 	for (i = 0; i < nf; i++)
 		v[i] = sqrt((v[i] > 0 ? v[i] : 0) + nug);

@@ -22,7 +22,8 @@
  *     region, for se (the cross-track rows and the 1-D interpolant),
  *     matern52 (2-D and 1-D), matern32 (1-D) on fft and ou, matern32,
  *     matern52 on stream: mean and std = the dense reference to 1e-8
- *     (also on a 40 m profile, whose --std sums over the data in reach),
+ *     (also on a 40 m profile, whose --std sums over the data in reach,
+ *     off and on the lattice, fft and stream),
  *     1e4-draw moments, determinism, the frame's error bound <= 1e-10;
  *     data beyond the refinement limit now fft (it was dense);
  *   - the embedding's failure and --approx, nonstationary kernels, the
@@ -947,10 +948,11 @@ model_off2(grf_model *m, grf_kind kind, grf_grid *g, int rows)
 }
 
 /* model_1d's profile with n data at 0.617 m steps from x = -0.31 (off
- * its 0.2 lattice, one before the grid and one beyond it); with n > 7
- * the grid is 40 m long (201 nodes), many reaches of the kernel. */
+ * its 0.2 lattice, one before the grid and one beyond it), or with on
+ * at 0.6 m steps from 0 (on it); with n > 7 the grid is 40 m long (201
+ * nodes), many reaches of the kernel. */
 static void
-model_off1(grf_model *m, grf_kind kind, grf_grid *g, int n)
+model_off1(grf_model *m, grf_kind kind, grf_grid *g, int n, int on)
 {
 	double x[66], y[66];
 	int i;
@@ -959,7 +961,7 @@ model_off1(grf_model *m, grf_kind kind, grf_grid *g, int n)
 	free(m->data.x);
 	free(m->data.y);
 	for (i = 0; i < n; i++) {
-		x[i] = -0.31 + 0.617 * i;
+		x[i] = on ? 0.6 * i : -0.31 + 0.617 * i;
 		y[i] = cos(2.1 * x[i]) - 0.1 + 0.05 * x[i];
 	}
 	model_data(m, (size_t)n, x, y);
@@ -1020,6 +1022,17 @@ test_offlattice(void)
 		    GRF_METHOD_STREAM, 1, 2 },
 		{ "1-D ou, off and outside", GRF_OU, 2, GRF_METHOD_STREAM, 1,
 		    2 },
+		{ "1-D matern52, 40 m (std over the data in reach)", GRF_M52, 3,
+		    GRF_METHOD_STREAM, 1, 0 },
+		/* data on the lattice (every 3 nodes): the same local --std */
+		{ "1-D se, 40 m on the lattice (std in reach)", GRF_SE, 4,
+		    GRF_METHOD_FFT, 1, 0 },
+		{ "1-D matern52, 40 m on the lattice (std in reach)", GRF_M52,
+		    4, GRF_METHOD_FFT, 1, 0 },
+		{ "1-D matern52, 40 m on the lattice (std in reach)", GRF_M52,
+		    4, GRF_METHOD_STREAM, 1, 0 },
+		{ "1-D ou, 40 m on the lattice (std in reach)", GRF_OU, 4,
+		    GRF_METHOD_STREAM, 1, 0 },
 	};
 	size_t k;
 	int d;
@@ -1031,7 +1044,8 @@ test_offlattice(void)
 		char what[128];
 
 		if (c[k].layout >= 2)
-			model_off1(&m, c[k].kind, &g, c[k].layout == 3 ? 66 : 7);
+			model_off1(&m, c[k].kind, &g, c[k].layout >= 3 ? 66 :
+			    7, c[k].layout == 4);
 		else
 			model_off2(&m, c[k].kind, &g, c[k].layout);
 		for (d = 0; d < m.dim; d++)
@@ -1039,7 +1053,7 @@ test_offlattice(void)
 		snprintf(what, sizeof what, "%s %s", grf_method_name(c[k].meth),
 		    c[k].what);
 		if (new_sampler(&s, &m, &g, c[k].meth, 0, 1) == RQ_OK) {
-			if (c[k].meth == GRF_METHOD_FFT)
+			if (c[k].meth == GRF_METHOD_FFT && c[k].layout != 4)
 				check_bound(s, what);
 			if (c[k].mc)
 				check_splits(s, &g, what);
