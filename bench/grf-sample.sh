@@ -21,7 +21,9 @@
 # predict and the R peers beside it); --std with 2412 data on the
 # lattice of the mile.  CPU seconds are user + system
 # from rusage (/usr/bin/time): the machine may be shared.
-# GRF_SAMPLE_PARTS (default "ns mile off") picks the parts.
+# Then (part nonsep) unconditional fft on the mile for matern12/32/52,
+# whose 2-D embedding is not separable: CPU points/s and rgrd size.
+# GRF_SAMPLE_PARTS (default "ns mile nonsep off") picks the parts.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
@@ -71,7 +73,7 @@ peer() { # label N command... (prints the peer's seconds for one draw)
 	esac
 }
 
-PARTS=${GRF_SAMPLE_PARTS:-ns mile off}
+PARTS=${GRF_SAMPLE_PARTS:-ns mile nonsep off}
 part() { case " $PARTS " in *" $1 "*) return 0 ;; esac; return 1; }
 model se > se.grf
 model ou > ou.grf
@@ -129,6 +131,25 @@ for m in "fft road_se.grf" "stream road_ou.grf"; do
 	    "$(sed -n 's/.*User time (seconds): //p' tv.txt)" \
 	    "$(awk '/Maximum resident set size/ { printf "%.0f", $NF / 1024 }' tv.txt)"
 	grep 'grf-sample:' tv.txt | sed 's/^/    /'
+done
+fi
+
+if part nonsep; then
+# issue 13 (issue 4's open item): unconditional fft on the mile at 2 cm x
+# 5 cm for the kernels whose 2-D embedding is not separable (the model's
+# sigma2 and ell), 2 realizations written as rgrd: CPU points/s (2 N /
+# user + sys) and the file's size
+echo "== unconditional fft, 2-D embedding, mile x 4 m at 2 x 5 cm (6.5 M nodes), -n 2"
+printf '%-10s %8s %8s %10s %8s %9s  %s\n' kernel wall_s cpu_s pts/s/cpu rss_MB size_MB embedding
+for k in matern12 matern32 matern52; do
+	printf '# format = grf-model 1\n# kernel = %s\n# dims = 2\n# mean = const\n# beta = 2.1\n# sigma2 = %s\n# ell = %s,%s\n# nugget = %s\nx,y,z\n' $k $S2 $LX $LY $NUG > p_$k.grf
+	if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" -v -m p_$k.grf -R 0/1609.344/0/4 -I $DX/$DY --prior -n 2 -o road.rgrd 2> err.txt; then
+		read -r w u s m < t.txt
+		awk -v k=$k -v w=$w -v u=$u -v s=$s -v m=$m -v b=$(wc -c < road.rgrd) -v e="$(sed -n 's/.*circulant embedding \([0-9]* x [0-9]*\).*/\1/p' err.txt)" 'BEGIN {
+			printf "%-10s %8.2f %8.2f %10.3g %8.0f %9.1f  %s\n", k, w, u + s, 2 * 80468 * 81 / (u + s), m / 1024, b / 1e6, e }'
+	else
+		printf '%-10s failed: %s\n' $k "$(head -c 150 err.txt)"
+	fi
 done
 fi
 
