@@ -18,9 +18,12 @@
 # 5 cm (fft se, stream ou), under a 35 m x 3.2 m road at 2 cm x 5 cm,
 # and under 32 M nodes at 1 cm x 2 cm (stream ou); 400 scattered points
 # under 20 m x 3 m at 5 cm (--mean, --std, one draw; scikit-learn's
-# predict and the R peers beside it).  CPU seconds are user + system
+# predict and the R peers beside it); --std with 2412 data on the
+# lattice of the mile.  CPU seconds are user + system
 # from rusage (/usr/bin/time): the machine may be shared.
-# GRF_SAMPLE_PARTS (default "ns mile off") picks the parts.
+# Then (part nonsep) unconditional fft on the mile for matern12/32/52,
+# whose 2-D embedding is not separable: CPU points/s and rgrd size.
+# GRF_SAMPLE_PARTS (default "ns mile nonsep off") picks the parts.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
@@ -70,7 +73,7 @@ peer() { # label N command... (prints the peer's seconds for one draw)
 	esac
 }
 
-PARTS=${GRF_SAMPLE_PARTS:-ns mile off}
+PARTS=${GRF_SAMPLE_PARTS:-ns mile nonsep off}
 part() { case " $PARTS " in *" $1 "*) return 0 ;; esac; return 1; }
 model se > se.grf
 model ou > ou.grf
@@ -131,6 +134,25 @@ for m in "fft road_se.grf" "stream road_ou.grf"; do
 done
 fi
 
+if part nonsep; then
+# issue 13 (issue 4's open item): unconditional fft on the mile at 2 cm x
+# 5 cm for the kernels whose 2-D embedding is not separable (the model's
+# sigma2 and ell), 2 realizations written as rgrd: CPU points/s (2 N /
+# user + sys) and the file's size
+echo "== unconditional fft, 2-D embedding, mile x 4 m at 2 x 5 cm (6.5 M nodes), -n 2"
+printf '%-10s %8s %8s %10s %8s %9s  %s\n' kernel wall_s cpu_s pts/s/cpu rss_MB size_MB embedding
+for k in matern12 matern32 matern52; do
+	printf '# format = grf-model 1\n# kernel = %s\n# dims = 2\n# mean = const\n# beta = 2.1\n# sigma2 = %s\n# ell = %s,%s\n# nugget = %s\nx,y,z\n' $k $S2 $LX $LY $NUG > p_$k.grf
+	if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" -v -m p_$k.grf -R 0/1609.344/0/4 -I $DX/$DY --prior -n 2 -o road.rgrd 2> err.txt; then
+		read -r w u s m < t.txt
+		awk -v k=$k -v w=$w -v u=$u -v s=$s -v m=$m -v b=$(wc -c < road.rgrd) -v e="$(sed -n 's/.*circulant embedding \([0-9]* x [0-9]*\).*/\1/p' err.txt)" 'BEGIN {
+			printf "%-10s %8.2f %8.2f %10.3g %8.0f %9.1f  %s\n", k, w, u + s, 2 * 80468 * 81 / (u + s), m / 1024, b / 1e6, e }'
+	else
+		printf '%-10s failed: %s\n' $k "$(head -c 150 err.txt)"
+	fi
+done
+fi
+
 part off || exit 0
 # one run: label, then grf-sample's arguments; wall, CPU (user + sys),
 # peak RSS and grf-sample's own -v lines
@@ -161,6 +183,12 @@ one "35x3.2 m 2x5 cm, paper, --mean --std" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05
 one "400 scattered 20x3 m 5 cm, --mean" -m sse.grf -R 0/20/0/3 -I 0.05 --mean -o road.rgrd
 one "400 scattered 20x3 m 5 cm, --std" -m sse.grf -R 0/20/0/3 -I 0.05 --std -o road.rgrd
 one "400 scattered 20x3 m 5 cm, 1 draw" -m sse.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
+# many data on the lattice over a long road: three lines every 2 m along
+# the mile (2412 data); the full O(N n^2) --std sum would be ~6000 s
+awk 'BEGIN { print "x,y,z"; for (k = 0; k < 804; k++) { x = 1 + 2 * k
+	printf "%.2f,0.8,%.6f\n%.2f,2,%.6f\n%.2f,3.2,%.6f\n", x, 2.1 + 0.02 * sin(x), x, 2.1 - 0.01 * cos(x), x, 2.1 + 0.015 * sin(2 * x) } }' > many.csv
+model se many.csv > mse.grf
+one "mile 2x5 cm, 2412 data on lattice, --std" -m mse.grf -R 0/1609.344/0/4 -I 0.02/0.05 --std -o road.rgrd
 echo "peers on the 400 scattered points (20 x 3 m at 5 cm, 24461 nodes; wall, CPU s)"
 if [ $have_sk = 1 ]; then
 	peer "sklearn predict mean+std" 24461 $PY "$top/bench/peer_sklearn_sample.py" 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG predict
