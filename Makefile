@@ -109,7 +109,8 @@ FUZZ_CFLAGS = -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
 $(O)/fuzz/lib/%.o: lib/%.c $(wildcard lib/*.h) tests/fuzz/nocov.txt
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link \
-	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
+	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt \
+	    -fsanitize-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
 
 $(O)/fuzz/libroaduq.a: $(patsubst lib/%.c,$(O)/fuzz/lib/%.o,$(LIBSRC))
 	@rm -f $@
