@@ -110,7 +110,8 @@ FUZZ_CFLAGS = -std=c11 -g -O1 -D_POSIX_C_SOURCE=200809L \
 $(O)/fuzz/lib/%.o: lib/%.c $(wildcard lib/*.h) tests/fuzz/nocov.txt
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link \
-	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
+	    -fsanitize-coverage-ignorelist=tests/fuzz/nocov.txt \
+	    -fsanitize-ignorelist=tests/fuzz/nocov.txt -c $< -o $@
 
 $(O)/fuzz/libroaduq.a: $(patsubst lib/%.c,$(O)/fuzz/lib/%.o,$(LIBSRC))
 	@rm -f $@
@@ -136,12 +137,13 @@ fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
 # reports to $(O)/memcheck/log; the unit tests and the fuzz run are left
 # out (RQ_UNIT, RQ_FUZZ point nowhere).  Any report fails the target.
 # MEMCHECK_LIGHT=1 (the default, and CI's) runs the scripts of
-# MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their
-# hundreds of fits and vehicle runs would take hours of CPU; every
-# program still runs under valgrind in the other scripts.
+# MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their fits
+# and vehicle runs (man.sh: the man pages' EXAMPLES, real-size runs)
+# would take hours of CPU; every program still runs under valgrind in
+# the other scripts.
 # MEMCHECK_LIGHT=0 runs everything under valgrind.
 MEMCHECK_LIGHT ?= 1
-MEMCHECK_HEAVY = grf-fit mbd-vehicle
+MEMCHECK_HEAVY = grf-fit mbd-vehicle man
 VALGRIND = valgrind -q --error-exitcode=99 --leak-check=full \
            --errors-for-leak-kinds=definite --show-leak-kinds=definite
 memcheck: all unit man $(addprefix $(O)/bench/,$(BENCHES))
