@@ -9,9 +9,9 @@ CC      ?= cc
 SAN     ?= 0
 WERROR  ?= 1
 
-# Debian packages the build and the study's figures (gnuplot) need; the peers the tests compare with and
-# the tools some tests use (groff: man pages, clang: fuzzing, time: bench,
-# valgrind: make memcheck).
+# Debian packages the build and the study's figures (gnuplot) need; the
+# peers the tests compare with and the tools some tests use (groff: man
+# pages, clang: fuzzing, time: bench, valgrind: make memcheck).
 DEB_DEPS  = gcc make pkg-config zlib1g-dev libcsv-dev liblapacke-dev \
             libopenblas-dev libsundials-dev libsuitesparse-dev libfftw3-dev \
             librandom123-dev gnuplot-nox
