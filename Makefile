@@ -138,12 +138,13 @@ fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
 # out (RQ_UNIT, RQ_FUZZ point nowhere).  Any report fails the target.
 # MEMCHECK_LIGHT=1 (the default, and CI's) runs the scripts of
 # MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their fits
-# and vehicle runs (man.sh: the man pages' EXAMPLES, real-size runs)
-# would take hours of CPU; every program still runs under valgrind in
-# the other scripts.
+# and vehicle runs (man.sh: the man pages' EXAMPLES, real-size runs;
+# faults, readme, simbody-peer and study: the vehicle and grf-fit over
+# real roads; faults alone took 388 s) would take hours of CPU; every
+# program still runs under valgrind in the other scripts.
 # MEMCHECK_LIGHT=0 runs everything under valgrind.
 MEMCHECK_LIGHT ?= 1
-MEMCHECK_HEAVY = grf-fit mbd-vehicle man
+MEMCHECK_HEAVY = grf-fit mbd-vehicle man faults readme simbody-peer study
 VALGRIND = valgrind -q --error-exitcode=99 --leak-check=full \
            --errors-for-leak-kinds=definite --show-leak-kinds=definite
 memcheck: all unit man $(addprefix $(O)/bench/,$(BENCHES))
