@@ -12,10 +12,10 @@
  *
  * Balance rows the caller names free are left out (a vehicle's chassis
  * along and across the road and in yaw, which the road cannot hold
- * without the tread forces of rolling, and each wheel's spin): the
- * system is then underdetermined in as many directions, and each Newton
- * step is the minimum-norm least-squares correction (mbd_ic_lsq), so
- * the free coordinates move only as far as the others need them to.
+ * without the tread forces of rolling, and each wheel's spin): in their
+ * place each Newton step holds those coordinates (dr = 0, or no turn
+ * about the body's axis), so the square system is solved by LU with
+ * partial pivoting after row and column equilibration.
  * The Jacobian is the DAE's own dF/dy (cj = 0; the user elements' blocks
  * by finite differences), dense: a few hundred unknowns.  The steps are
  * capped and halved until the residual falls (a damped Newton method;
