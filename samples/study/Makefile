@@ -191,11 +191,19 @@ $(OUT)/model-%.grf: $(MEAS) | $(TMP)
 ## ---- One run: a posterior road through the vehicle -----------------------------
 # runs/K/I.csv, road I of kernel K, never stored (a pipe); mbd-run's wall
 # time, the one figure that differs between identical runs, is left out.
+# Under SCHEDULER=parallel or slurm the scheduler's makes (SCHEDULER=local)
+# make the runs along with the stats; this make only waits for them, so
+# that the figures and paired differences that read runs never make one
+# beside the scheduler's (two writers of one temporary file).
+ifeq ($(SCHEDULER),local)
 $(OUT)/runs/%.csv: $(OUT)/model-$$(*D).grf $(VEHICLE) | $(TMP)
 	@mkdir -p $(@D)
 	$(call SAMPLE,$(*D),$(*F)) | $(DRIVE) -o $(TMP)/$(*D)-$(*F).run
 	grep -v '^# wall_time_s = ' $(TMP)/$(*D)-$(*F).run > $(TMP)/$(*D)-$(*F).csv
 	mv $(TMP)/$(*D)-$(*F).csv $@; rm -f $(TMP)/$(*D)-$(*F).run
+else
+$(RUNFILES): $(STATS) ;
+endif
 
 ## ---- Reduction: shards of SHARD runs, merged per kernel ------------------------
 # shards/K/J.state: ens-state(5) of runs J*SHARD.. (names relative to OUT)
