@@ -336,6 +336,35 @@ csvio_field(const csvio_reader *r, size_t i)
 	return i < r->nf ? r->buf + r->off[i] : NULL;
 }
 
+/* decimal_syntax: s is [+-]digits[.digits][(e|E)[+-]digits] with a
+ * digit before or after the point: strtod alone would also take leading
+ * white space, hexadecimal (0x1p3), inf and nan spellings. */
+static int
+decimal_syntax(const char *s)
+{
+	int nd = 0;
+
+	if (*s == '+' || *s == '-')
+		s++;
+	for (; *s >= '0' && *s <= '9'; s++)
+		nd++;
+	if (*s == '.')
+		for (s++; *s >= '0' && *s <= '9'; s++)
+			nd++;
+	if (!nd)
+		return 0;
+	if (*s == 'e' || *s == 'E') {
+		s++;
+		if (*s == '+' || *s == '-')
+			s++;
+		if (!(*s >= '0' && *s <= '9'))
+			return 0;
+		while (*s >= '0' && *s <= '9')
+			s++;
+	}
+	return *s == '\0';
+}
+
 int
 csvio_parse_number(const char *s, double *v, unsigned flags)
 {
@@ -349,6 +378,8 @@ csvio_parse_number(const char *s, double *v, unsigned flags)
 		*v = NAN;
 		return 0;
 	}
+	if (!decimal_syntax(s))
+		return -1;
 	errno = 0;
 	x = strtod(s, &end);
 	if (end == s || *end || !isfinite(x) || (errno == ERANGE &&

@@ -319,6 +319,37 @@ test_writer(void)
 	    buf);
 }
 
+/* the number language: decimal only, as ens_num's fast path reads it */
+static void
+test_number_syntax(void)
+{
+	static const char *good[] = { "1", "-2.5", "+.5", "5.", "1e3",
+	    "1.25E-7", "-0", "007" };
+	static const char *bad[] = { "", " 1", "1 ", "0x10", "0x1p3", "inf",
+	    "-Infinity", "nan", ".", "e5", "1e", "1e+", "1.2.3", "--1",
+	    "1,5", "1e400", "\t2" };
+	size_t i;
+	double v;
+	int nbad = 0;
+
+	for (i = 0; i < sizeof good / sizeof *good; i++)
+		if (csvio_parse_number(good[i], &v, 0) != 0 ||
+		    v != strtod(good[i], NULL)) {
+			printf("# refused or misread: \"%s\"\n", good[i]);
+			nbad++;
+		}
+	for (i = 0; i < sizeof bad / sizeof *bad; i++)
+		if (csvio_parse_number(bad[i], &v, 0) == 0) {
+			printf("# accepted: \"%s\"\n", bad[i]);
+			nbad++;
+		}
+	OK(nbad == 0, "numbers: %zu decimal forms read as strtod reads "
+	    "them; %zu others (spaces, hex, inf, nan, overflow) refused",
+	    sizeof good / sizeof *good, sizeof bad / sizeof *bad);
+	OK(csvio_parse_number("nan", &v, CSVIO_ALLOW_NAN) == 0 && isnan(v),
+	    "nan with CSVIO_ALLOW_NAN");
+}
+
 static void
 test_kv(void)
 {
@@ -349,6 +380,7 @@ main(void)
 	test_errors();
 	test_nan_flag();
 	test_writer();
+	test_number_syntax();
 	test_kv();
 	return tap_done();
 }
