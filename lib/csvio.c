@@ -37,6 +37,8 @@ struct csvio_reader {
 	char **cols;
 	size_t ncols;
 	kv_list meta;
+	size_t *meta_line;  /* line of meta entry i (its last setting) */
+	size_t meta_cap;
 };
 
 static void
@@ -102,6 +104,31 @@ is_blank_line(const char *s, size_t n)
 	return 1;
 }
 
+/* Records the line of the entry that `key = value` (s, n) just set. */
+static int
+note_meta_line(csvio_reader *r, const char *s, size_t n, rq_err *e)
+{
+	const char *eq = memchr(s, '=', n);
+	size_t k = (size_t)(eq - s), i;
+
+	while (k && (s[k - 1] == ' ' || s[k - 1] == '\t'))
+		k--;
+	if (r->meta.n > r->meta_cap) {
+		size_t cap = r->meta_cap ? 2 * r->meta_cap : 16, *l;
+		while (cap < r->meta.n)
+			cap *= 2;
+		if (!(l = realloc(r->meta_line, cap * sizeof *l)))
+			return rq_err_set(e, RQ_ENOMEM, "out of memory");
+		r->meta_line = l;
+		r->meta_cap = cap;
+	}
+	for (i = 0; i < r->meta.n; i++)
+		if (strlen(r->meta.key[i]) == k &&
+		    memcmp(r->meta.key[i], s, k) == 0)
+			r->meta_line[i] = r->lineno;
+	return RQ_OK;
+}
+
 /* Parses a `# key = value` comment; lines without '=' are plain comments. */
 static int
 take_comment(csvio_reader *r, const char *s, size_t n, rq_err *e)
@@ -117,7 +144,7 @@ take_comment(csvio_reader *r, const char *s, size_t n, rq_err *e)
 		a++;
 	if ((rc = kv_parse_line(&r->meta, s + a, n - a, e)) != RQ_OK)
 		return rq_err_prefix(e, "%s:%zu: ", r->name, r->lineno);
-	return RQ_OK;
+	return note_meta_line(r, s + a, n - a, e);
 }
 
 /* Reads lines until a row completes.  1 row, 0 EOF, <0 error. */
@@ -255,6 +282,7 @@ csvio_reader_free(csvio_reader *r)
 	free(r->len);
 	free(r->name);
 	kv_free(&r->meta);
+	free(r->meta_line);
 	free(r);
 }
 
@@ -302,6 +330,17 @@ const kv_list *
 csvio_meta(const csvio_reader *r)
 {
 	return &r->meta;
+}
+
+size_t
+csvio_meta_line(const csvio_reader *r, const char *key)
+{
+	size_t i;
+
+	for (i = 0; i < r->meta.n; i++)
+		if (strcmp(r->meta.key[i], key) == 0)
+			return r->meta_line[i];
+	return 0;
 }
 
 int

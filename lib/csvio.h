@@ -47,6 +47,8 @@ long csvio_require(const csvio_reader *r, const char *name, rq_err *e);
 
 /* Metadata read so far (grows if comments appear between rows). */
 const kv_list *csvio_meta(const csvio_reader *r);
+/* The line (1-based) of the comment that last set metadata key, or 0. */
+size_t csvio_meta_line(const csvio_reader *r, const char *key);
 
 /* Reads the next data row.  Returns 1 (a row), 0 (end of input) or a
  * negative status. */

@@ -248,41 +248,42 @@ grf_model_read(FILE *fp, const char *name, grf_model *m, rq_err *e)
 	if ((rc = csvio_reader_open(&r, fp, name, e)) != RQ_OK)
 		return rc;
 	l = csvio_meta(r);
-#define BAD(...) do { rc = rq_err_set(e, RQ_EDATA, __VA_ARGS__); goto fail; } \
-	while (0)
+/* a bad value of key: name:line (of its comment): message */
+#define KBAD(key, fmt, ...) do { rc = rq_err_set(e, RQ_EDATA, "%s:%zu: " fmt, \
+	name, csvio_meta_line(r, key), __VA_ARGS__); goto fail; } while (0)
 	if ((rc = need(l, name, "format", &v, e)))
 		goto fail;
 	if (strcmp(v, GRF_MODEL_FORMAT) != 0)
-		BAD("%s: format '%s' is not '%s'", name, v, GRF_MODEL_FORMAT);
+		KBAD("format", "format '%s' is not '%s'", v, GRF_MODEL_FORMAT);
 	if ((rc = need(l, name, "kernel", &v, e)))
 		goto fail;
 	if ((kind = grf_kind_parse(v)) < 0)
-		BAD("%s: unknown kernel '%s'", name, v);
+		KBAD("kernel", "unknown kernel '%s'", v);
 	m->kind = (grf_kind)kind;
 	if ((rc = need(l, name, "dims", &v, e)))
 		goto fail;
 	if (strcmp(v, "1") != 0 && strcmp(v, "2") != 0)
-		BAD("%s: dims must be 1 or 2, not '%s'", name, v);
+		KBAD("dims", "dims must be 1 or 2, not '%s'", v);
 	m->dim = v[0] - '0';
 	if ((rc = need(l, name, "mean", &v, e)))
 		goto fail;
 	for (i = 0; i < 3 && strcmp(v, mean_names[i]) != 0; i++)
 		;
 	if (i == 3)
-		BAD("%s: mean must be zero, const or linear, not '%s'", name, v);
+		KBAD("mean", "mean must be zero, const or linear, not '%s'", v);
 	m->mean = (grf_mean)i;
 	m->nbeta = i == 0 ? 0 : i == 1 ? 1 : 1 + m->dim;
 	if (m->nbeta) {
 		if ((rc = need(l, name, "beta", &v, e)))
 			goto fail;
 		if (parse_list(v, m->beta, m->nbeta) != 0)
-			BAD("%s: beta must be %d numbers, not '%s'", name, m->nbeta, v);
+			KBAD("beta", "beta must be %d numbers, not '%s'", m->nbeta, v);
 	}
 	grf_kernel_init(&k, m->kind, m->dim);
 	if ((rc = need(l, name, "sigma2", &v, e)))
 		goto fail;
 	if (parse_list(v, tmp, 1) != 0 || !(tmp[0] > 0))
-		BAD("%s: sigma2 must be a positive number, not '%s'", name, v);
+		KBAD("sigma2", "sigma2 must be a positive number, not '%s'", v);
 	m->par[0] = tmp[0];
 	if (m->kind == GRF_NN || m->kind == GRF_NN_FULL) {
 		const char *key = m->kind == GRF_NN ? "nn_sigma" : "nn_chol";
@@ -290,38 +291,38 @@ grf_model_read(FILE *fp, const char *name, grf_model *m, rq_err *e)
 		if ((rc = need(l, name, key, &v, e)))
 			goto fail;
 		if (parse_list(v, tmp, np) != 0)
-			BAD("%s: %s must be %d numbers, not '%s'", name, key, np, v);
+			KBAD(key, "%s must be %d numbers, not '%s'", key, np, v);
 		for (r2 = 0; r2 < mm; r2++)
 			for (c2 = 0; c2 <= (m->kind == GRF_NN ? 0 : r2); c2++, j++) {
 				int diag = m->kind == GRF_NN || c2 == r2;
 				if (diag && !(tmp[j] > 0))
-					BAD("%s: %s: diagonal entries must be positive",
-					    name, key);
+					KBAD(key, "%s: diagonal entries must be positive",
+					    key);
 				m->par[1 + j] = tmp[j];
 			}
 	} else {
 		if ((rc = need(l, name, "ell", &v, e)))
 			goto fail;
 		if (parse_list(v, tmp, m->dim) != 0)
-			BAD("%s: ell must be %d positive numbers, not '%s'", name,
+			KBAD("ell", "ell must be %d positive numbers, not '%s'",
 			    m->dim, v);
 		for (i = 0; i < m->dim; i++) {
 			if (!(tmp[i] > 0))
-				BAD("%s: ell must be positive, not '%s'", name, v);
+				KBAD("ell", "ell must be positive, not '%s'", v);
 			m->par[1 + i] = tmp[i];
 		}
 		if (m->kind == GRF_MATERN) {
 			if ((rc = need(l, name, "nu", &v, e)))
 				goto fail;
 			if (parse_list(v, tmp, 1) != 0 || !(tmp[0] > 0))
-				BAD("%s: nu must be a positive number, not '%s'", name, v);
+				KBAD("nu", "nu must be a positive number, not '%s'", v);
 			m->par[1 + m->dim] = tmp[0];
 		}
 	}
 	if ((rc = need(l, name, "nugget", &v, e)))
 		goto fail;
 	if (parse_list(v, tmp, 1) != 0 || tmp[0] < 0)
-		BAD("%s: nugget must be a number >= 0, not '%s'", name, v);
+		KBAD("nugget", "nugget must be a number >= 0, not '%s'", v);
 	m->nugget = tmp[0];
 	/* the data */
 	if ((cx = csvio_require(r, "x", e)) < 0 ||
@@ -360,7 +361,7 @@ grf_model_read(FILE *fp, const char *name, grf_model *m, rq_err *e)
 		goto fail;
 	csvio_reader_free(r);
 	return RQ_OK;
-#undef BAD
+#undef KBAD
 fail:
 	csvio_reader_free(r);
 	grf_model_free(m);

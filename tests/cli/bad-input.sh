@@ -112,14 +112,14 @@ done <<'CASES'
 2 | - | --mean: zero, const or linear, not 'quadratic'                  | grf-fit --mean quadratic ok.csv
 2 | - | --profile: yes or no, not 'maybe'                               | grf-fit --profile maybe ok.csv
 # grf-sample: models and grids
-1 | - | ^grf-sample: v2.grf: format 'grf-model 2' is not 'grf-model 1'  | grf-sample -m v2.grf $G -o out.rgrd
+1 | - | ^grf-sample: v2.grf:[0-9]+: format 'grf-model 2' is not 'grf-model 1'  | grf-sample -m v2.grf $G -o out.rgrd
 1 | - | ^grf-sample: nosig.grf: grf-model: missing 'sigma2'             | grf-sample -m nosig.grf $G -o out.rgrd
-1 | - | ^grf-sample: negell.grf: ell must be positive, not '-0.3,1'     | grf-sample -m negell.grf $G -o out.rgrd
-1 | - | ^grf-sample: ell1.grf: ell must be 2 positive numbers, not '0.3' | grf-sample -m ell1.grf $G -o out.rgrd
+1 | - | ^grf-sample: negell.grf:[0-9]+: ell must be positive, not '-0.3,1'     | grf-sample -m negell.grf $G -o out.rgrd
+1 | - | ^grf-sample: ell1.grf:[0-9]+: ell must be 2 positive numbers, not '0.3' | grf-sample -m ell1.grf $G -o out.rgrd
 1 | - | ^grf-sample: nanrow.grf:[0-9]+:3: column "z": expected a number, got "nan" | grf-sample -m nanrow.grf $G -o out.rgrd
-1 | - | ^grf-sample: dims3.grf: dims must be 1 or 2, not '3'            | grf-sample -m dims3.grf $G -o out.rgrd
+1 | - | ^grf-sample: dims3.grf:[0-9]+: dims must be 1 or 2, not '3'     | grf-sample -m dims3.grf $G -o out.rgrd
 1 | - | ^grf-sample: nozcol.grf: missing column "z"                     | grf-sample -m nozcol.grf $G -o out.rgrd
-1 | - | ^grf-sample: negnug.grf: nugget must be a number >= 0, not '-1' | grf-sample -m negnug.grf $G -o out.rgrd
+1 | - | ^grf-sample: negnug.grf:[0-9]+: nugget must be a number >= 0, not '-1' | grf-sample -m negnug.grf $G -o out.rgrd
 1 | - | ^grf-sample: nonu.grf: grf-model: missing 'nu'                  | grf-sample -m nonu.grf $G -o out.rgrd
 1 | - | ^grf-sample: <stdin>: empty input                               | grf-sample $G -o out.rgrd
 1 | - | ^grf-sample: \.: read error: Is a directory                     | grf-sample -m . $G -o out.rgrd

@@ -140,7 +140,8 @@ expect 2 '-j: expected' "-j 0: exit 2" $S -m se.grf $G -j 0
 expect 2 '--max-mem: expected a size' "bad --max-mem: exit 2" $S -m se.grf $G --max-mem lots
 expect 1 'nope.grf' "missing model: exit 1" $S -m nope.grf $G
 sed 's/kernel = se/kernel = wobbly/' se.grf > bad.grf
-expect 1 "bad.grf: unknown kernel 'wobbly'" "bad kernel: exit 1 naming the file" $S -m bad.grf $G -o bad.rgrd
+kl=$(grep -n '^# kernel = ' bad.grf | cut -d: -f1)
+expect 1 "bad.grf:$kl: unknown kernel 'wobbly'" "bad kernel: exit 1 naming the file and the key's line ($kl)" $S -m bad.grf $G -o bad.rgrd
 check "... and no partial -o file" test ! -e bad.rgrd
 head -c 60 se.grf > trunc.grf
 expect 1 'trunc.grf' "truncated model: exit 1 naming the file" $S -m trunc.grf $G -o bad.rgrd

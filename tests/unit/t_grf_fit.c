@@ -261,15 +261,15 @@ test_model_io(void)
 			{ "# format = grf-model 1\n# kernel = se\n# dims = 2\n"
 			  "# mean = zero\n# sigma2 = 1\n# nugget = 0\nx,y,z\n",
 			  "missing 'ell'" },
-			{ "# format = grf-model 2\nx,y,z\n", "is not 'grf-model 1'" },
+			{ "# format = grf-model 2\nx,y,z\n", "m.grf:1: format 'grf-model 2' is not 'grf-model 1'" },
 			{ "# format = grf-model 1\n# kernel = gauss\nx,y,z\n",
-			  "unknown kernel 'gauss'" },
+			  "m.grf:2: unknown kernel 'gauss'" },
 			{ "# format = grf-model 1\n# kernel = se\n# dims = 2\n"
 			  "# mean = zero\n# sigma2 = -1\nx,y,z\n",
-			  "sigma2 must be a positive number" },
+			  "m.grf:5: sigma2 must be a positive number" },
 			{ "# format = grf-model 1\n# kernel = se\n# dims = 2\n"
 			  "# mean = zero\n# sigma2 = 1\n# ell = 1\n# nugget = 0\n"
-			  "x,y,z\n", "ell must be 2 positive numbers" },
+			  "x,y,z\n", "m.grf:6: ell must be 2 positive numbers" },
 			{ "# format = grf-model 1\n# kernel = se\n# dims = 2\n"
 			  "# mean = zero\n# sigma2 = 1\n# ell = 1,2\n# nugget = 0\n"
 			  "x,z\n1,2\n", "missing column \"y\"" },
