@@ -70,6 +70,8 @@
  * embedding, whose y padding doubles both; beyond it the dense product
  * costs more than the y transforms. */
 #define FFT_SEP_MAX_NY 512
+/* Rows of noise per block when scattered into the column layout. */
+#define NOISE_BLOCK 16
 #define MIB (1024.0 * 1024.0)
 /* Workspace arrays from this size on are given huge pages. */
 #define HUGE_MIN_BYTES (8u << 20)
@@ -138,6 +140,24 @@ struct grf_sampler {
 	size_t nR;            /* doubles of R */
 	double *ky;           /* sep: unit Ky's first column */
 	fftw_plan fwd, bwd;
+	/* fft xf (2-D, not separable, data on the lattice): embedded along x
+	 * (cny columns, the column layout of sep), then for each x frequency
+	 * kx its own cross-track circle (grf_sample.h) */
+	int xf;
+	size_t nyc;           /* distinct circle lengths */
+	struct ycirc {
+		size_t my;
+		fftw_plan f1, b1;       /* one line */
+		fftw_plan fB, bB;       /* XF_BLOCK lines */
+	} *yc;
+	unsigned char *kyc;   /* hx: kx's circle, an index into yc */
+	size_t *soff;         /* hx: kx's sqrt(lambda)/(mx my) in sqk */
+	double *sqk;          /* ky = 0 .. my/2 for each kx */
+	size_t ymax, ymin;    /* the longest, shortest circle */
+	double ymean;         /* the mean circle */
+	size_t ypad;          /* ymax - cny: the pad noise's stride */
+	double xf_bound;      /* the circles' truncation, sigma2 */
+	char estr[96];        /* the embedding, as the metadata says it */
 	/* fft off the lattice (off): the draw at the data is the circulant
 	 * draw's trigonometric interpolant; K_GD b summed directly */
 	int off;
@@ -169,6 +189,7 @@ typedef struct ws {
 	double *T;            /* fft sep: the field on the lattice rows */
 	double *G;            /* fft off: a data row's spectrum */
 	double *kb;           /* fft off: nx + ny for krige_direct */
+	fftw_complex *Y;      /* fft xf: XF_BLOCK cross-track circles */
 	float *buf;           /* threads > 1: nx ny floats */
 } ws;
 
@@ -1330,6 +1351,599 @@ setup_reach(grf_sampler *s)
 	s->mean_err = s->ktol * s->k.sigma2 * sa / sig;
 }
 
+/* ---------------------------------------------------------------- */
+/* fft xf: a cross-track circle per x frequency (grf_sample.h).
+ *
+ * With the lattice embedded along x in a circle of mx (as for the other
+ * embeddings: n + reach, or 2 (n - 1) grown), the covariance's x
+ * transform at y-lag j, t_k(j) = sum_i c(i, j) cos(2 pi k i / mx), is
+ * the covariance along y of x frequency k's component, and frequencies
+ * 0 .. mx/2 are independent: each can be embedded along y in a circle
+ * of its own.  For the Matern family t_k is, up to the lattice's
+ * aliases, a Matern of smoothness nu + 1/2 in y whose inverse range
+ * sqrt(a^2 + w_k^2) grows with the frequency w_k (the spectral density
+ * (a^2 + w_x^2 + w_y^2)^-(nu + 1) at fixed w_x), so positive and
+ * decreasing in j: where it falls below XF_TAIL_TOL t_0(0) within R_k
+ * lags, the truncated circle of cny + R_k nodes is exact to that
+ * (Dietrich & Newsam's minimal embedding, per frequency); else the
+ * classic 2 (cny - 1), grown by EMBED_GROW until non-negative definite.
+ * On a long road most frequencies need cny + a few tens; the 2-D
+ * embedding gives every one the circle of the worst (k = 0).  The noise
+ * stays on the nodes (the cny lattice rows, transformed along x); the
+ * rest of a circle is noise drawn in the frequency domain, with the law
+ * of the x transform of white noise (independent real and imaginary
+ * parts of variance mx / 2; real of variance mx at k = 0 and mx/2). */
+
+/* Relative tolerance of a circle's truncation: t_k(j) below it times
+ * t_0(0) is taken as 0; the field's covariance then moves by at most
+ * XF_TAIL_TOL t_0(0) (the mean over k of the dropped t_k), t_0(0) =
+ * sum_i c(i, 0) a few times ell_x / dx sigma2: within round-off of the
+ * transforms. */
+#define XF_TAIL_TOL EMBED_TAIL_TOL
+/* Circles transformed together (one FFTW plan over the block), and lags
+ * computed together (one plan of DCTs along x). */
+#define XF_BLOCK 32
+#define XF_LAGS 8
+#define XF_UNSET ((size_t)-1)
+/* The lag table of the frequencies whose circle must grow is kept below
+ * this many times the first one (hx x 2 cny): a kernel much longer than
+ * the road is wide would otherwise ask for lags without end. */
+#define XF_TABLE_MAX 4.0
+
+/* Smallest length >= want that is a multiple of 4 (so every circle of a
+ * block starts 64-byte aligned, as FFTW's plans on them assume) and
+ * 7-smooth. */
+static size_t
+ycirc_size(size_t want)
+{
+	size_t n, r;
+
+	for (n = (want + 3) / 4 * 4;; n += 4) {
+		r = n;
+		while (r % 2 == 0)
+			r /= 2;
+		while (r % 3 == 0)
+			r /= 3;
+		while (r % 5 == 0)
+			r /= 5;
+		while (r % 7 == 0)
+			r /= 7;
+		if (r == 1)
+			return n;
+	}
+}
+
+/* The lags t_k(j), j0 <= j < j1 (j0, j1 multiples of XF_LAGS), of x
+ * frequencies k < kmax into T[k ld + j]: XF_LAGS columns c(i, j) at a
+ * time (i <= ilim; 0 beyond, where the kernel is below EMBED_TAIL_TOL
+ * sigma2, and for j > Ry), then their DCT-I along x (plan p on cols,
+ * hx x XF_LAGS; none when hx = 1). */
+static void
+xf_lags(const grf_sampler *s, size_t hx, size_t ilim, size_t Ry,
+    fftw_plan p, double *cols, size_t j0, size_t j1, size_t kmax,
+    double *T, size_t ld)
+{
+	double x0[GRF_MAX_DIM] = { 0 }, x[GRF_MAX_DIM] = { 0 };
+	size_t j, b, i, k;
+
+	for (j = j0; j < j1; j += XF_LAGS) {
+		for (b = 0; b < XF_LAGS; b++) {
+			double *c = cols + b * hx;
+			memset(c, 0, hx * sizeof *c);
+			if (j + b > Ry)
+				continue;
+			x[1] = (double)(j + b) * s->ldy;
+			for (i = 0; i <= ilim; i++) {
+				x[0] = (double)i * s->ldx;
+				c[i] = grf_kernel_eval(&s->k, x, x0, NULL);
+			}
+		}
+		if (p)
+			fftw_execute(p);
+		for (k = 0; k < kmax; k++)
+			for (b = 0; b < XF_LAGS; b++)
+				T[k * ld + j + b] = cols[b * hx + k];
+	}
+}
+
+/* A DCT-I plan of length h on buf (a small cache: the circles share a
+ * handful of lengths). */
+typedef struct dct_cache {
+	size_t n, h[64];
+	fftw_plan p[64];
+	double *buf;
+} dct_cache;
+
+static fftw_plan
+dct_plan(dct_cache *dc, size_t h)
+{
+	fftw_r2r_kind kind = FFTW_REDFT00;
+	size_t i;
+
+	for (i = 0; i < dc->n; i++)
+		if (dc->h[i] == h)
+			return dc->p[i];
+	if (dc->n == 64) {   /* full: drop the oldest */
+		fftw_destroy_plan(dc->p[0]);
+		memmove(dc->h, dc->h + 1, 63 * sizeof *dc->h);
+		memmove(dc->p, dc->p + 1, 63 * sizeof *dc->p);
+		dc->n--;
+	}
+	dc->h[dc->n] = h;
+	dc->p[dc->n] = fftw_plan_r2r_1d((int)h, dc->buf, dc->buf, kind,
+	    FFTW_ESTIMATE);
+	return dc->p[dc->n++];
+}
+
+static void
+dct_cache_free(dct_cache *dc)
+{
+	size_t i;
+
+	for (i = 0; i < dc->n; i++)
+		fftw_destroy_plan(dc->p[i]);
+	fftw_free(dc->buf);
+}
+
+/* The eigenvalues of a circle of my (>= 4) from lags t (t[j] for j <=
+ * my/2, those beyond R taken as 0): c(j) = t(min(j, my - j)), its DFT
+ * as a DCT-I of my/2 + 1, left in dc->buf.  Returns the smallest. */
+static double
+xf_eig(dct_cache *dc, const double *t, size_t R, size_t my)
+{
+	size_t h = my / 2 + 1, j;
+	fftw_plan p = dct_plan(dc, h);
+	double m;
+
+	for (j = 0; j < h; j++)
+		dc->buf[j] = j <= R ? t[j] : 0;
+	fftw_execute(p);
+	m = dc->buf[0];
+	for (j = 1; j < h; j++)
+		if (dc->buf[j] < m)
+			m = dc->buf[j];
+	return m;
+}
+
+static void
+xf_free(grf_sampler *s)
+{
+	size_t i;
+
+	for (i = 0; s->yc && i < s->nyc; i++) {
+		fftw_destroy_plan(s->yc[i].f1);
+		fftw_destroy_plan(s->yc[i].b1);
+		fftw_destroy_plan(s->yc[i].fB);
+		fftw_destroy_plan(s->yc[i].bB);
+	}
+	free(s->yc);
+	free(s->kyc);
+	free(s->soff);
+	fftw_free(s->sqk);
+	s->yc = NULL;
+	s->kyc = NULL;
+	s->soff = NULL;
+	s->sqk = NULL;
+	s->nyc = 0;
+}
+
+/* Bytes of an xf plan on a circle of mx along x, circles of at most ymax
+ * (the set-up's lag table of hx x 2 cny included). */
+static double
+xf_mem(const grf_sampler *s, size_t mx, size_t ymax)
+{
+	double hx = (double)(mx / 2 + 1), cny = (double)s->cny;
+	int T = s->o.threads > 1 ? s->o.threads : 1;
+	double wsb = 2 * hx * cny * 8 + (double)s->nf * 8 + (double)s->n * 8 +
+	    XF_BLOCK * (double)ymax * 16 + NOISE_BLOCK * cny * 8;
+	double spec = hx * ((double)ymax / 2 + 1) * 8 + hx * 10;
+
+	if (T > 1)
+		wsb += (double)s->g.nx * (double)s->g.ny * 4;
+	return spec + (double)s->n * (double)s->n * 8 + T * wsb + hx * (2 * cny)
+	    * 8;
+}
+
+/* Chooses each x frequency's circle for an x circle of mx (xtrunc: mx is
+ * cnx + the reach Lx, the kernel 0 beyond Lx along x), fills s->yc, kyc,
+ * soff, sqk (sqrt(lambda) / (mx my), clipped at 0), ymin, ymax, ymean,
+ * clipped, lam_min; *bad = the frequencies with no non-negative definite
+ * circle (their largest tried is kept, clipped). */
+static int
+xf_circles(grf_sampler *s, size_t mx, int xtrunc, size_t Lx, size_t *bad,
+    rq_err *e)
+{
+	size_t hx = mx > 1 ? mx / 2 + 1 : 1, cny = s->cny, k, j, step;
+	size_t ilim = xtrunc && Lx < hx - 1 ? Lx : hx - 1, Ry, J0, J1 = 0, K = 0;
+	size_t g, gmax = 0, nunset = hx, *R = NULL, *my = NULL, *scan = NULL;
+	size_t nsq = 0, mh;
+	unsigned char *tried = NULL;
+	double *T0 = NULL, *T1 = NULL, *cols = NULL, ttol, lmax = 0, neg = 0;
+	double tot = 0, lmin = 0, ysum = 0;
+	fftw_plan p = NULL;
+	fftw_r2r_kind kinds[1] = { FFTW_REDFT00 };
+	dct_cache dc = { 0 };
+	int rc = RQ_OK, n1 = (int)hx;
+
+	xf_free(s);
+	Ry = kernel_reach(s, 1, REACH_MAX);
+	g = ycirc_size(2 * (cny - 1));
+	J0 = (g / 2 + 1 + XF_LAGS - 1) / XF_LAGS * XF_LAGS;
+	R = malloc(hx * sizeof *R);
+	my = malloc(hx * sizeof *my);
+	scan = malloc(hx * sizeof *scan);
+	tried = calloc(hx, 1);
+	T0 = malloc(hx * J0 * sizeof *T0);
+	cols = fftw_malloc(hx * XF_LAGS * sizeof *cols);
+	/* a circle's half: g/2 + 1 of the classic ones tried (they stop
+	 * beyond 2 (Ry + 2), about, or at the table's cap) and cny + R / 2
+	 * + 1 of the truncated ones (R <= Ry + 1) */
+	dc.buf = fftw_malloc(2 * (cny + Ry + 64) * sizeof *dc.buf);
+	if (!R || !my || !scan || !tried || !T0 || !cols || !dc.buf) {
+		rc = oom(e);
+		goto out;
+	}
+	if (hx > 1 && !(p = fftw_plan_many_r2r(1, &n1, XF_LAGS, cols, NULL, 1,
+	    n1, cols, NULL, 1, n1, kinds, FFTW_ESTIMATE))) {
+		rc = rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan a DCT of %zu",
+		    hx);
+		goto out;
+	}
+	xf_lags(s, hx, ilim, Ry, p, cols, 0, J0, hx, T0, J0);
+	ttol = XF_TAIL_TOL * T0[0];
+	for (k = 0; k < hx; k++) {
+		R[k] = XF_UNSET;
+		my[k] = 0;
+		scan[k] = 1;
+	}
+	for (step = 0; nunset > 0; step++) {
+		size_t need, Jn;
+		if (step > 0)
+			g = ycirc_size((size_t)ceil(2.0 * (double)(cny - 1) *
+			    pow(EMBED_GROW, (double)step)));
+		need = g / 2 + 1;
+		if (need > Ry + 2)
+			need = Ry + 2;
+		if (need > J0 && need > J1) {
+			/* more lags for the frequencies still open, all below K */
+			double *Tn;
+			if (K == 0)
+				for (k = 0; k < hx; k++)
+					if (!my[k])
+						K = k + 1;
+			Jn = (need + XF_LAGS - 1) / XF_LAGS * XF_LAGS;
+			if ((double)K * (double)Jn > XF_TABLE_MAX * (double)hx *
+			    (double)J0)
+				break;      /* those still open stay so */
+			if (!(Tn = malloc(K * Jn * sizeof *Tn))) {
+				rc = oom(e);
+				goto out;
+			}
+			for (k = 0; k < K; k++) {
+				if (J1)
+					memcpy(Tn + k * Jn, T1 + k * J1, J1 * sizeof
+					    *Tn);
+				else
+					memcpy(Tn + k * Jn, T0 + k * J0, J0 * sizeof
+					    *Tn);
+			}
+			xf_lags(s, hx, ilim, Ry, p, cols, J1 ? J1 : J0, Jn, K, Tn,
+			    Jn);
+			free(T1);
+			T1 = Tn;
+			J1 = Jn;
+		}
+		nunset = 0;
+		for (k = 0; k < hx; k++) {
+			const double *t;
+			size_t avail, c, ntry;
+			if (my[k])
+				continue;
+			t = k < K && J1 ? T1 + k * J1 : T0 + k * J0;
+			avail = k < K && J1 ? J1 : J0;
+			if (avail > Ry + 2)
+				avail = Ry + 2;
+			if (R[k] == XF_UNSET) {
+				for (j = scan[k]; j < avail; j++)
+					if (fabs(t[j]) < ttol) {
+						R[k] = j - 1;
+						break;
+					}
+				scan[k] = avail;
+			}
+			/* candidates: the truncated circle, then the classic */
+			for (ntry = 0; ntry < 2 && !my[k]; ntry++) {
+				if (ntry == 0) {
+					if (R[k] == XF_UNSET || tried[k])
+						continue;
+					c = ycirc_size(cny + R[k]);
+					if (c > g)
+						continue;
+					tried[k] = 1;
+				} else
+					c = g;
+				if (c / 2 >= avail && R[k] == XF_UNSET)
+					continue;   /* not reached: avail > g/2 */
+				{
+					double m = xf_eig(&dc, t, R[k], c);
+					if (lmax == 0)
+						lmax = dc.buf[0];
+					if (m >= -EMBED_ROUNDOFF * lmax)
+						my[k] = c;
+				}
+			}
+			if (!my[k])
+				nunset++;
+		}
+		gmax = g;
+		if (step == EMBED_MAX_STEPS || need >= Ry + 2)
+			break;
+	}
+	*bad = nunset;
+	/* the spectrum: each frequency's circle (the open ones at the
+	 * largest tried, clipped) */
+	s->ymin = (size_t)-1;
+	s->ymax = 0;
+	for (k = 0; k < hx; k++) {
+		if (!my[k])
+			my[k] = gmax;   /* the largest tried */
+		if (my[k] < s->ymin)
+			s->ymin = my[k];
+		if (my[k] > s->ymax)
+			s->ymax = my[k];
+		ysum += (double)my[k];
+		nsq += my[k] / 2 + 1;
+	}
+	s->ymean = ysum / (double)hx;
+	s->ypad = s->ymax - cny;
+	s->kyc = malloc(hx * sizeof *s->kyc);
+	s->soff = malloc(hx * sizeof *s->soff);
+	s->sqk = fftw_malloc(nsq * sizeof *s->sqk);
+	s->yc = calloc(256, sizeof *s->yc);
+	if (!s->kyc || !s->soff || !s->sqk || !s->yc) {
+		rc = oom(e);
+		goto out;
+	}
+	nsq = 0;
+	for (k = 0; k < hx; k++) {
+		const double *t = k < K && J1 ? T1 + k * J1 : T0 + k * J0;
+		double wk = (k == 0 || 2 * k == mx) ? 1 : 2, m;
+		size_t c;
+		for (c = 0; c < s->nyc && s->yc[c].my != my[k]; c++)
+			;
+		if (c == s->nyc) {
+			if (s->nyc == 256) {
+				rc = rq_err_set(e, RQ_ECOMPUTE, "fft: more than 256 "
+				    "cross-track circle lengths");
+				goto out;
+			}
+			s->yc[s->nyc++].my = my[k];
+		}
+		s->kyc[k] = (unsigned char)c;
+		s->soff[k] = nsq;
+		m = xf_eig(&dc, t, R[k], my[k]);
+		mh = my[k] / 2 + 1;
+		if (m / lmax < lmin)
+			lmin = m / lmax;
+		for (j = 0; j < mh; j++) {
+			double l = dc.buf[j], w = wk * ((j == 0 || 2 * j ==
+			    my[k]) ? 1 : 2);
+			tot += w * fabs(l);
+			if (l < 0)
+				neg += w * -l;
+			s->sqk[nsq + j] = l > 0 ? sqrt(l) / ((double)mx *
+			    (double)my[k]) : 0;
+		}
+		nsq += mh;
+	}
+	s->lam_min = lmin;
+	s->clipped = lmin < -EMBED_ROUNDOFF ? neg / tot : 0;
+	s->xf_bound = ttol / s->k.sigma2;
+out:
+	if (p)
+		fftw_destroy_plan(p);
+	dct_cache_free(&dc);
+	fftw_free(cols);
+	free(T0);
+	free(T1);
+	free(R);
+	free(my);
+	free(scan);
+	free(tried);
+	return rc;
+}
+
+/* The xf embedding (s->xf): the x circle (growing it, when it is the
+ * classic 2 (cnx - 1) and some frequency finds no non-negative definite
+ * circle), the circles, the plans.  Returns RQ_OK, 1 when some
+ * frequency stays indefinite (and !approx), or an error. */
+static int
+setup_xf(grf_sampler *s, const long *di, const long *dj, rq_err *e)
+{
+	size_t Lx = kernel_reach(s, 0, s->cnx), mx, bad = 0, i, c;
+	double grow = 1;
+	int rc, step, xtrunc;
+	double *R;
+	fftw_complex *Y;
+
+	for (step = 0;; step++) {
+		mx = axis_len(s->cnx, Lx, grow);
+		xtrunc = s->cnx > 1 && grow == 1 && s->cnx + Lx < 2 * (s->cnx -
+		    1);
+		if (s->o.max_mem > 0 && xf_mem(s, mx, 2 * s->cny) >
+		    s->o.max_mem) {
+			if (step == 0) {
+				char ref[96] = "";
+				if (s->rx > 1 || s->ry > 1)
+					snprintf(ref, sizeof ref, " (the lattice "
+					    "refined %s for the data)", s->rstr);
+				s->mem = xf_mem(s, mx, 2 * s->cny);
+				return rq_err_set(e, RQ_ENOMEM, "fft: the padded "
+				    "grid %zu x %zu%s needs about %.0f MiB, more "
+				    "than the limit of %.0f MiB (--max-mem)", mx,
+				    s->cny, ref, s->mem / MIB, s->o.max_mem /
+				    MIB);
+			}
+			s->mem_bound = 1;
+			break;
+		}
+		if ((rc = xf_circles(s, mx, xtrunc, Lx, &bad, e)))
+			return rc;
+		s->mx = mx;
+		s->steps = step;
+		if (!bad || xtrunc || step == EMBED_MAX_STEPS)
+			break;
+		grow *= EMBED_GROW;
+	}
+	if (s->clipped > 0 && !s->o.approx) {
+		s->my = s->ymax;
+		return 1;
+	}
+	mx = s->mx;
+	s->my = s->cny;           /* the lattice rows: noise_row's length */
+	s->hx = mx / 2 + 1;
+	s->mh = 1;
+	s->crows = s->hx;
+	s->ccols = s->cny;
+	s->ncol = s->cny;
+	s->Mnorm = (double)mx;
+	s->ldr = 2 * s->crows;
+	s->nR = s->ldr * s->cny;
+	s->mem = xf_mem(s, mx, s->ymax);
+	if (s->ymin == s->ymax)
+		snprintf(s->estr, sizeof s->estr, "%zu x %zu", mx, s->ymax);
+	else
+		snprintf(s->estr, sizeof s->estr, "%zu x %zu..%zu (a cross-track "
+		    "circle per x frequency, mean %.0f)", mx, s->ymin, s->ymax,
+		    s->ymean);
+	if (s->n) {
+		s->dnode = malloc(s->n * sizeof *s->dnode);
+		if (!s->dnode)
+			return oom(e);
+		for (i = 0; i < s->n; i++)
+			s->dnode[i] = (size_t)dj[i] * s->ldr + (size_t)di[i];
+	}
+	R = fftw_malloc(s->nR * sizeof *R);
+	Y = fftw_malloc(XF_BLOCK * s->ymax * sizeof *Y);
+	if (!R || !Y) {
+		fftw_free(R);
+		fftw_free(Y);
+		return oom(e);
+	}
+	{
+		int n0 = (int)mx;
+		fftw_complex *C = (fftw_complex *)R;
+		s->fwd = fftw_plan_many_dft_r2c(1, &n0, (int)s->cny, R, NULL, 1,
+		    (int)s->ldr, C, NULL, 1, (int)s->crows, FFTW_ESTIMATE);
+		s->bwd = fftw_plan_many_dft_c2r(1, &n0, (int)s->cny, C, NULL, 1,
+		    (int)s->crows, R, NULL, 1, (int)s->ldr, FFTW_ESTIMATE);
+	}
+	rc = s->fwd && s->bwd ? RQ_OK : -1;
+	for (c = 0; c < s->nyc && rc == RQ_OK; c++) {
+		struct ycirc *y = &s->yc[c];
+		int n1 = (int)y->my;
+		y->f1 = fftw_plan_dft_1d(n1, Y, Y, FFTW_FORWARD, FFTW_ESTIMATE);
+		y->b1 = fftw_plan_dft_1d(n1, Y, Y, FFTW_BACKWARD, FFTW_ESTIMATE);
+		y->fB = fftw_plan_many_dft(1, &n1, XF_BLOCK, Y, NULL, 1, n1, Y,
+		    NULL, 1, n1, FFTW_FORWARD, FFTW_ESTIMATE);
+		y->bB = fftw_plan_many_dft(1, &n1, XF_BLOCK, Y, NULL, 1, n1, Y,
+		    NULL, 1, n1, FFTW_BACKWARD, FFTW_ESTIMATE);
+		if (!y->f1 || !y->b1 || !y->fB || !y->bB)
+			rc = -1;
+	}
+	fftw_free(R);
+	fftw_free(Y);
+	if (rc)
+		return rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan the %zu x "
+		    "%zu transforms", mx, s->ymax);
+	return RQ_OK;
+}
+
+/* The cross-track step of an xf realization on the half spectrum C
+ * (hx x cny, column layout C[iy crows + kx]): each x frequency's lattice
+ * rows, padded to its circle (power 1: with the frequency-domain noise
+ * of (seed, index); power 2: with zeros, a convolution), transformed,
+ * scaled by sqrt(lambda) (power 1) or lambda (power 2), transformed
+ * back, the lattice rows kept. */
+static void
+xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
+    uint64_t index)
+{
+	fftw_complex *C = w->C, *Y = w->Y;
+	size_t hx = s->crows, cny = s->cny, mx = s->mx, kx = 0;
+	double sh = sqrt((double)mx / 2), s0 = sqrt((double)mx);
+
+	while (kx < hx) {
+		const struct ycirc *yc = &s->yc[s->kyc[kx]];
+		size_t my = yc->my, np = my - cny, b = 1, kk, iy, ky;
+		while (kx + b < hx && b < XF_BLOCK && s->kyc[kx + b] ==
+		    s->kyc[kx])
+			b++;
+		for (iy = 0; iy < cny; iy++) {
+			const double *src = (const double *)(C + iy * hx + kx);
+			double *y = (double *)(Y + iy);
+			for (kk = 0; kk < b; kk++) {
+				y[2 * kk * my] = src[2 * kk];
+				y[2 * kk * my + 1] = src[2 * kk + 1];
+			}
+		}
+		for (kk = 0; kk < b; kk++) {
+			double *p = (double *)(Y + kk * my + cny);
+			size_t k = kx + kk, q;
+			if (power == 2) {
+				memset(p, 0, 2 * np * sizeof *p);
+				continue;
+			}
+			rng_normal_fill(seed, index, GRF_NOISE_SPEC + 2 * k *
+			    s->ypad, 2 * np, p);
+			if (k == 0 || 2 * k == mx)
+				for (q = 0; q < np; q++) {
+					p[2 * q] *= s0;
+					p[2 * q + 1] = 0;
+				}
+			else
+				for (q = 0; q < 2 * np; q++)
+					p[q] *= sh;
+		}
+		if (b == XF_BLOCK)
+			fftw_execute_dft(yc->fB, Y, Y);
+		else
+			for (kk = 0; kk < b; kk++)
+				fftw_execute_dft(yc->f1, Y + kk * my, Y + kk * my);
+		for (kk = 0; kk < b; kk++) {
+			const double *q = s->sqk + s->soff[kx + kk];
+			double *y = (double *)(Y + kk * my);
+			if (power == 1)
+				for (ky = 0; ky < my; ky++) {
+					double l = q[ky <= my / 2 ? ky : my - ky];
+					y[2 * ky] *= l;
+					y[2 * ky + 1] *= l;
+				}
+			else
+				for (ky = 0; ky < my; ky++) {
+					double l = q[ky <= my / 2 ? ky : my - ky];
+					l *= l * (double)mx * (double)my;
+					y[2 * ky] *= l;
+					y[2 * ky + 1] *= l;
+				}
+		}
+		if (b == XF_BLOCK)
+			fftw_execute_dft(yc->bB, Y, Y);
+		else
+			for (kk = 0; kk < b; kk++)
+				fftw_execute_dft(yc->b1, Y + kk * my, Y + kk * my);
+		for (iy = 0; iy < cny; iy++) {
+			double *dst = (double *)(C + iy * hx + kx);
+			const double *y = (const double *)(Y + iy);
+			for (kk = 0; kk < b; kk++) {
+				dst[2 * kk] = y[2 * kk * my];
+				dst[2 * kk + 1] = y[2 * kk * my + 1];
+			}
+		}
+		kx += b;
+	}
+}
+
 /* Chooses the padding (growing it until the embedding is non-negative
  * definite), roots the spectrum, places the data and plans the FFTs.
  * Separable kernels on up to FFT_SEP_MAX_NY lateral nodes are embedded
@@ -1350,6 +1964,9 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 
 	s->sep = s->rows || (grf_kernel_separable(s->k.kind) && s->dim == 2 &&
 	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY);
+	s->xf = !s->sep && s->dim == 2 && !s->off && s->cny > 1;
+	if (s->xf)
+		return setup_xf(s, di, dj, e);
 	/* an interpolated axis needs the reach even beyond the lattice */
 	Lx = kernel_reach(s, 0, s->interp[0] ? REACH_MAX : s->cnx);
 	Ly = s->dim == 2 ? kernel_reach(s, 1, s->interp[1] ? REACH_MAX :
@@ -1477,6 +2094,7 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 	if (!s->fwd || !s->bwd)
 		return rq_err_set(e, RQ_ECOMPUTE, "FFTW could not plan a %zu x "
 		    "%zu transform", mx, my);
+	snprintf(s->estr, sizeof s->estr, "%zu x %zu", mx, my);
 	return RQ_OK;
 }
 
@@ -1557,8 +2175,6 @@ noise_row(const grf_sampler *s, size_t ix, double *row, uint64_t seed,
 		    b + iy * ry + 1);
 }
 
-/* Rows of noise per block when scattered into the column layout. */
-#define NOISE_BLOCK 16
 
 static void
 fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
@@ -1566,7 +2182,7 @@ fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
 {
 	size_t ix, mx = s->mx, my = s->my;
 
-	if (s->sep) {
+	if (s->sep || s->xf) {
 		/* the same numbers as the row layout, written by columns */
 		for (ix = 0; ix < mx; ix += NOISE_BLOCK) {
 			size_t b = mx - ix < NOISE_BLOCK ? mx - ix : NOISE_BLOCK;
@@ -1588,6 +2204,8 @@ fft_noise(const grf_sampler *s, double *R, uint64_t seed, uint64_t index,
  * A[iy ld + ix], the padded R of a separable embedding, ld = s->ldr) or
  * the row layout (A[ix ld + iy]: the 2-D padded R, ld = my, and the
  * separable lattice field T, ld = cny). */
+#define GATHER_BLOCK 128
+
 static void
 fft_gather(const grf_sampler *s, const double *A, int cols, size_t ld,
     double *f)
@@ -1595,11 +2213,17 @@ fft_gather(const grf_sampler *s, const double *A, int cols, size_t ld,
 	size_t ix, iy, ny = s->dim == 2 ? s->g.ny : 1;
 
 	if (cols) {
-		for (iy = 0; iy < ny; iy++) {
-			const double *col = A + (iy * s->ry + s->oy) * ld +
-			    s->ox;
-			for (ix = 0; ix < s->g.nx; ix++)
-				f[ix * ny + iy] += col[ix * s->rx];
+		/* in blocks of x, so that the block of f stays in cache */
+		size_t x0, x1;
+		for (x0 = 0; x0 < s->g.nx; x0 = x1) {
+			x1 = x0 + GATHER_BLOCK < s->g.nx ? x0 + GATHER_BLOCK :
+			    s->g.nx;
+			for (iy = 0; iy < ny; iy++) {
+				const double *col = A + (iy * s->ry + s->oy) *
+				    ld + s->ox;
+				for (ix = x0; ix < x1; ix++)
+					f[ix * ny + iy] += col[ix * s->rx];
+			}
 		}
 		return;
 	}
@@ -1620,7 +2244,7 @@ fft_kriging(const grf_sampler *s, ws *w, const double *b)
 
 	memset(w->R, 0, s->nR * sizeof *w->R);
 	for (i = 0; i < s->n; i++) {
-		if (s->sep) {
+		if (s->sep && !s->xf) {
 			size_t jy = s->dnode[i] / s->ldr;
 			size_t ix = s->dnode[i] % s->ldr;
 			for (iy = 0; iy < ny; iy++)
@@ -1630,7 +2254,10 @@ fft_kriging(const grf_sampler *s, ws *w, const double *b)
 			w->R[s->dnode[i]] += b[i];
 	}
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
-	fft_scale(s, w->C, 2);
+	if (s->xf)
+		xf_apply(s, w, 2, 0, 0);
+	else
+		fft_scale(s, w->C, 2);
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
 }
 
@@ -1672,7 +2299,10 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	if (s->q)
 		off_noise(s, w->R, seed, index);
 	fftw_execute_dft_r2c(s->fwd, w->R, w->C);
-	fft_scale(s, w->C, 1);
+	if (s->xf)
+		xf_apply(s, w, 1, seed, index);
+	else
+		fft_scale(s, w->C, 1);
 	if (s->off) {  /* the draw at the data, from its spectrum */
 		off_data(s, w->C, w->G, w->zd);
 		for (i = 0; i < n; i++)
@@ -1703,7 +2333,7 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 		mean_add(s, w->f);
 	else {
 		mean_fill(s, w->f);
-		fft_gather(s, Z, 0, s->my, w->f);
+		fft_gather(s, Z, s->xf, s->xf ? s->ldr : s->my, w->f);
 	}
 	if (n == 0)
 		return;
@@ -1718,7 +2348,8 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 		return;
 	}
 	fft_kriging(s, w, w->zd);
-	fft_gather(s, w->R, s->sep, s->sep ? s->ldr : s->my, w->f);
+	fft_gather(s, w->R, s->sep || s->xf, s->sep || s->xf ? s->ldr :
+	    s->my, w->f);
 }
 
 /* ---------------------------------------------------------------- */
@@ -1856,6 +2487,7 @@ ws_free(ws *w)
 	if (w->f != w->T)
 		free(w->f);
 	free(w->T);
+	fftw_free(w->Y);
 	free(w->G);
 	free(w->kb);
 	free(w->zd);
@@ -1877,17 +2509,21 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 		goto fail;
 	if (s->method == GRF_METHOD_FFT) {
 		w->R = fftw_malloc(s->nR * sizeof *w->R);
-		w->C = s->sep ? (fftw_complex *)w->R :    /* in place */
+		w->C = s->sep || s->xf ? (fftw_complex *)w->R :  /* in place */
 		    fftw_malloc(s->crows * s->ccols * sizeof *w->C);
 		if (!w->R || !w->C)
 			goto fail;
 		if (s->sep && !(w->T = malloc((s->cnx > NOISE_BLOCK ? s->cnx :
 		    NOISE_BLOCK) * s->my * sizeof *w->T)))
 			goto fail;
+		if (s->xf && (!(w->T = malloc(NOISE_BLOCK * s->my * sizeof
+		    *w->T)) || !(w->Y = fftw_malloc(XF_BLOCK * s->ymax *
+		    sizeof *w->Y))))
+			goto fail;
 		huge_pages(w->R, s->nR * sizeof *w->R);
 		if ((void *)w->C != (void *)w->R)
 			huge_pages(w->C, s->crows * s->ccols * sizeof *w->C);
-		if (w->T)
+		if (w->T && s->sep)
 			huge_pages(w->T, (s->cnx > NOISE_BLOCK ? s->cnx :
 			    NOISE_BLOCK) * s->my * sizeof *w->T);
 		if (fft_f_is_T(s))
@@ -2121,12 +2757,12 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    s->my, s->clipped > 0 ? ", clipped" : "");
 		else if (rc == RQ_OK && s->rx == 1 && s->ry == 1)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
-			    "circulant embedding %zu x %zu%s", s->mx, s->my,
+			    "circulant embedding %s%s", s->estr,
 			    s->clipped > 0 ? ", clipped" : "");
 		else if (rc == RQ_OK)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
 			    "data on the lattice refined %s, circulant embedding "
-			    "%zu x %zu%s", s->rstr, s->mx, s->my,
+			    "%s%s", s->rstr, s->estr,
 			    s->clipped > 0 ? ", clipped" : "");
 		break;
 	default: /* auto */
@@ -2164,8 +2800,8 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 				snprintf(on, sizeof on, " with the data on the "
 				    "grid lattice");
 			snprintf(s->reason, sizeof s->reason, "fft: stationary "
-			    "%s kernel%s, circulant embedding %zu x %zu "
-			    "non-negative definite%s", kname, on, s->mx, s->my,
+			    "%s kernel%s, circulant embedding %s "
+			    "non-negative definite%s", kname, on, s->estr,
 			    s->clipped > 0 ? " after clipping (--approx)" : "");
 		} else if (rc == 1 || rc == 2 || (rc == RQ_ENOMEM && s->off)) {
 			if (rc == RQ_ENOMEM)
@@ -2228,6 +2864,7 @@ grf_sampler_free(grf_sampler *s)
 	free(s->drow);
 	free(s->rowy);
 	free(s->Crow);
+	xf_free(s);
 	if (s->fwd)
 		fftw_destroy_plan(s->fwd);
 	if (s->bwd)
@@ -2267,8 +2904,7 @@ grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e)
 	    s->jitter_d)))
 		return rc;
 	if (s->method == GRF_METHOD_FFT) {
-		if ((rc = kv_setf(meta, e, "embedding", "%zu x %zu", s->mx,
-		    s->my)))
+		if ((rc = kv_set(meta, "embedding", s->estr, e)))
 			return rc;
 		/* only when refined: an on-lattice plan's metadata as before */
 		if ((s->rx > 1 || s->ry > 1) && (rc = kv_set(meta,
@@ -2317,8 +2953,8 @@ grf_sampler_mean(const grf_sampler *s, double *out, rq_err *e)
 				krige_direct(s, s->alpha, f, w->kb);
 			else {
 				fft_kriging(s, w, s->alpha);
-				fft_gather(s, w->R, s->sep, s->sep ? s->ldr :
-				    s->my, f);
+				fft_gather(s, w->R, s->sep || s->xf, s->sep ||
+				    s->xf ? s->ldr : s->my, f);
 			}
 			ws_free(w);
 		}

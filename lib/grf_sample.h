@@ -101,6 +101,7 @@
 #define GRF_NOISE_NUGGET ((uint64_t)3 << 48)         /* + grid node */
 #define GRF_NOISE_REFINE ((uint64_t)4 << 48)         /* + refined node */
 #define GRF_NOISE_ROWS ((uint64_t)5 << 48)           /* + row mx + ix */
+#define GRF_NOISE_SPEC ((uint64_t)6 << 48)           /* + 2 (kx P + p) */
 
 /* fft with data off the lattice: the bound on the error of the draw's
  * prior covariance at the data (|cov - k| / sigma2) and of the mean

@@ -360,11 +360,11 @@ test_mean_sklearn(peer_case *pc, int npc)
  * sqrt(S_ii / N); covariance: sqrt((S_ii S_jj + S_ij^2) / N), the
  * variance of a Gaussian sample covariance). */
 static void
-test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
-    int prior)
+test_mc_sub(const char *what, grf_model *m, const grf_grid *g,
+    grf_method method, int prior, size_t sub)
 {
 	size_t nf = m->dim == 1 ? g->nx : g->nx * g->ny, N = g->nx * g->ny;
-	size_t i, j, r, bad_m = 0, bad_c = 0;
+	size_t i, j, r, bad_m = 0, bad_c = 0, nc = 0;
 	double *z = malloc(N * sizeof *z), *sum = calloc(nf, sizeof *sum);
 	double *cp = calloc(nf * nf, sizeof *cp), *mu = malloc(nf * sizeof *mu);
 	double *cov = malloc(nf * nf * sizeof *cov), zm = 0, zc = 0;
@@ -383,7 +383,9 @@ test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
 			 * then has the plain Gaussian standard error */
 			double a = z[m->dim == 1 ? i * g->ny : i] - mu[i];
 			sum[i] += a;
-			for (j = 0; j <= i; j++)
+			if (i % sub)
+				continue;
+			for (j = 0; j < (sub > 1 ? nf : i + 1); j++)
 				cp[i + j * nf] += a * (z[m->dim == 1 ? j * g->ny :
 				    j] - mu[j]);
 		}
@@ -394,7 +396,9 @@ test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
 		if (zz > zm)
 			zm = zz;
 		bad_m += zz > MC_Z;
-		for (j = 0; j <= i; j++) {
+		if (i % sub)
+			continue;
+		for (j = 0; j < (sub > 1 ? nf : i + 1); j++) {
 			double c = cp[i + j * nf] / MC_DRAWS, sij = cov[i + j * nf];
 			double sec = sqrt((cov[i + i * nf] * cov[j + j * nf] +
 			    sij * sij) / MC_DRAWS);
@@ -402,20 +406,28 @@ test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
 			if (zz > zc)
 				zc = zz;
 			bad_c += zz > MC_Z;
+			nc++;
 		}
 	}
 	OK(bad_m == 0, "%s: %d draws, empirical mean = exact within %g "
 	    "standard errors at all %zu nodes (max |z| %.2f)", what, MC_DRAWS,
 	    MC_Z, nf, zm);
 	OK(bad_c == 0, "%s: empirical covariance = exact within %g standard "
-	    "errors at all %zu entries (max |z| %.2f)", what, MC_Z,
-	    nf * (nf + 1) / 2, zc);
+	    "errors at all %zu entries%s (max |z| %.2f)", what, MC_Z, nc,
+	    sub > 1 ? " (every node's with each of a subset)" : "", zc);
 	grf_sampler_free(s);
 	free(z);
 	free(sum);
 	free(cp);
 	free(mu);
 	free(cov);
+}
+
+static void
+test_mc(const char *what, grf_model *m, const grf_grid *g, grf_method method,
+    int prior)
+{
+	test_mc_sub(what, m, g, method, prior, 1);
 }
 
 static void
@@ -540,6 +552,19 @@ test_crn(void)
 		    grf_method_name(meth), err);
 		grf_sampler_free(s);
 	}
+	grf_model_free(&m);
+	/* and on fft's circles per x frequency (matern52, not separable):
+	 * the frequency-domain padding leaves the nodes' noise alone */
+	model_init(&m, GRF_M52, 2, 4.0, ell, 0);
+	err = 0;
+	new_sampler(&s, &m, &g, GRF_METHOD_FFT, 1, 1);
+	grf_sample_one(s, 5, 7, z, &e);
+	for (i = 0; i < 30; i++)
+		err = fmax(err, fabs(z[i] - 2 * rng_normal_at(5, 7, i)));
+	OK(err < 1e-9, "fft matern52 (%s): the noise at grid node i of "
+	    "realization 7 is rng_normal_at(seed, 7, i) (max deviation %.1e)",
+	    grf_sampler_reason(s), err);
+	grf_sampler_free(s);
 	grf_model_free(&m);
 }
 
@@ -1067,6 +1092,74 @@ test_offlattice(void)
 	}
 }
 
+/* fft on a 2-D embedding that is not separable (matern12, 32, 52 and
+ * matern nu = 1.2; issue 13): each x frequency has its own cross-track
+ * circle.  On a 48 x 12 grid (dx 0.1, dy 0.4, ell 0.1 x 0.3) the circles
+ * differ by frequency (the metadata's embedding says a..b); prior and
+ * conditional draws (six data on the lattice) match the exact moments
+ * (1e4 draws: every node's mean, and the covariance of every node with
+ * each of 13 nodes spread over the grid, i = 0, 47, 94, ...), the
+ * kriging mean (the same circles, by convolution) equals the dense
+ * reference to 1e-8, and the draws are deterministic across threads and
+ * splits. */
+static void
+test_xf(void)
+{
+	static const grf_kind kinds[4] = { GRF_M12, GRF_M32, GRF_M52,
+		GRF_MATERN };
+	static const double ell[2] = { 0.1, 0.3 };
+	int k, prior, i;
+
+	for (k = 0; k < 4; k++) {
+		grf_model m;
+		grf_grid g = { 0, 0, 0.1, 0.4, 48, 12 };
+		double x[12], y[6];
+
+		model_init(&m, kinds[k], 2, 0.8, ell, 0.01);
+		if (kinds[k] == GRF_MATERN)
+			m.par[3] = 1.2;
+		m.mean = GRF_MEAN_CONST;
+		m.nbeta = 1;
+		m.beta[0] = 0.3;
+		for (i = 0; i < 6; i++) {
+			x[2 * i] = 0.1 * (double)((17 * i + 3) % 48);
+			x[2 * i + 1] = 0.4 * (double)((5 * i + 1) % 12);
+			y[i] = 0.3 + 0.5 * sin(1.7 * i);
+		}
+		model_data(&m, 6, x, y);
+		for (prior = 1; prior >= 0; prior--) {
+			char what[128];
+			grf_sampler *s;
+			kv_list meta = { 0 };
+			rq_err e;
+			size_t mx = 0, a = 0, b = 0;
+			const char *emb;
+
+			snprintf(what, sizeof what, "fft 2-D %s%s, 48 x 12, a "
+			    "cross-track circle per x frequency, %s",
+			    grf_kind_name(kinds[k]), kinds[k] == GRF_MATERN ?
+			    " nu 1.2" : "", prior ? "prior" : "conditional");
+			if (new_sampler(&s, &m, &g, GRF_METHOD_FFT, prior, 1) ==
+			    RQ_OK) {
+				grf_sampler_meta(s, &meta, &e);
+				emb = kv_get(&meta, "embedding");
+				OK(emb && sscanf(emb, "%zu x %zu..%zu", &mx, &a,
+				    &b) == 3 && a < b, "%s: embedding %s", what,
+				    emb ? emb : "(none)");
+				check_splits(s, &g, what);
+				kv_free(&meta);
+				grf_sampler_free(s);
+			} else
+				OK(0, "%s: set-up", what);
+			test_mc_sub(what, &m, &g, GRF_METHOD_FFT, prior, 47);
+			if (!prior)
+				test_mean_reference(what, &m, &g,
+				    GRF_METHOD_FFT);
+		}
+		grf_model_free(&m);
+	}
+}
+
 /* Where the interpolant cannot meet the goal: ou (spectral tail ~ h)
  * with fft asked for is refused naming the bound, auto takes stream;
  * 2-D matern32 under auto is dense on a small grid (the bound in the
@@ -1176,6 +1269,7 @@ main(void)
 		grf_model_free(&pc[i].m);
 
 	test_variance();
+	test_xf();
 
 	model_se2(&m, GRF_SE, &g);
 	g.nx = 5; /* 20 nodes, 210 covariance entries */
