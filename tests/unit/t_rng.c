@@ -85,5 +85,21 @@ main(void)
 		OK(bad == 0, "rng_normal_fill = rng_normal_at at every start and "
 		    "length (%zu differ)", bad);
 	}
+	{
+		/* ... and on long runs (its Philox blocks computed 8 at a time)
+		 * across a carry of the block counter into its high word */
+		static double buf[1000];
+		size_t k, bad = 0, len;
+		uint64_t starts[3] = { 0, 12345, ((uint64_t)1 << 33) - 301 };
+		for (i = 0; i < 3; i++)
+			for (len = 990; len <= 1000; len += 5) {
+				rng_normal_fill(5, 9, starts[i], len, buf);
+				for (k = 0; k < len; k++)
+					bad += buf[k] != rng_normal_at(5, 9,
+					    starts[i] + k);
+			}
+		OK(bad == 0, "rng_normal_fill = rng_normal_at on runs of 990 to "
+		    "1000 from 0, 12345 and 2^33 - 301 (%zu differ)", bad);
+	}
 	return tap_done();
 }
