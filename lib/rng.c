@@ -31,7 +31,8 @@ to_open01(uint32_t hi, uint32_t lo)
 {
 	uint64_t m = (((uint64_t)hi << 32) | lo) >> 11;
 
-	return ((double)m + 0.5) * TWO_M53;
+	/* m < 2^53: the signed conversion is exact and one instruction */
+	return ((double)(int64_t)m + 0.5) * TWO_M53;
 }
 
 double

@@ -68,6 +68,18 @@ for p in --prior ""; do
 	$S -m se.grf $L $p -n 4 -s 5 -j 2 -o longj.rgrd
 	check "long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s long4.rgrd long1.rgrd && cmp -s long4.rgrd longj.rgrd"
 done
+# the same road with matern52, whose 2-D embedding is not separable: a
+# cross-track circle per x frequency, its padding noise drawn in the
+# frequency domain (counters from 6 * 2^48)
+sed -e 's/kernel = se/kernel = matern52/' se.grf > m52.grf
+for p in --prior ""; do
+	$S -m m52.grf $L $p -n 4 -s 5 -o m4.rgrd
+	: > m1.rgrd
+	for i in 0 1 2 3; do $S -m m52.grf $L $p -n 1 --index $i -s 5 >> m1.rgrd; done
+	$S -m m52.grf $L $p -n 4 -s 5 -j 2 -o mj.rgrd
+	check "matern52 long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s m4.rgrd m1.rgrd && cmp -s m4.rgrd mj.rgrd"
+done
+check "matern52: embedding = mx x a..b, a circle per x frequency" sh -c "$R -f xyz m4.rgrd | grep -Eq '^# embedding = [0-9]+ x [0-9]+[.][.][0-9]+ \(a cross-track circle per x frequency'"
 check "long road: embedding 1680 x 21 along x (1501 nodes + a reach of 129, FFTW-fast; not 3000)" sh -c "$R -f xyz long4.rgrd | grep -q '^# embedding = 1680 x 21\$'"
 # data off the grid lattice but on it refined: x at 0.25 (half a 0.1 m
 # cell), y at thirds of the 0.06 m cells; and the data on their 10 cm
