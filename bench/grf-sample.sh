@@ -21,8 +21,9 @@
 # predict and the R peers beside it); --std with 2412 data on the
 # lattice of the mile.  CPU seconds are user + system
 # from rusage (/usr/bin/time): the machine may be shared.
-# Then (part nonsep) unconditional fft on the mile for matern12/32/52,
-# whose 2-D embedding is not separable: CPU points/s and rgrd size.
+# Then (part nonsep) unconditional fft, whole process, for every
+# stationary kernel on the mile and on a 35 m road: CPU points/s and
+# rgrd size.
 # GRF_SAMPLE_PARTS (default "ns mile nonsep off") picks the parts.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -136,20 +137,28 @@ fi
 
 if part nonsep; then
 # issue 13 (issue 4's open item): unconditional fft on the mile at 2 cm x
-# 5 cm for the kernels whose 2-D embedding is not separable (the model's
-# sigma2 and ell), 2 realizations written as rgrd: CPU points/s (2 N /
-# user + sys) and the file's size
-echo "== unconditional fft, 2-D embedding, mile x 4 m at 2 x 5 cm (6.5 M nodes), -n 2"
-printf '%-10s %8s %8s %10s %8s %9s  %s\n' kernel wall_s cpu_s pts/s/cpu rss_MB size_MB embedding
-for k in matern12 matern32 matern52; do
-	printf '# format = grf-model 1\n# kernel = %s\n# dims = 2\n# mean = const\n# beta = 2.1\n# sigma2 = %s\n# ell = %s,%s\n# nugget = %s\nx,y,z\n' $k $S2 $LX $LY $NUG > p_$k.grf
-	if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" -v -m p_$k.grf -R 0/1609.344/0/4 -I $DX/$DY --prior -n 2 -o road.rgrd 2> err.txt; then
-		read -r w u s m < t.txt
-		awk -v k=$k -v w=$w -v u=$u -v s=$s -v m=$m -v b=$(wc -c < road.rgrd) -v e="$(sed -n 's/.*circulant embedding \([0-9]* x [0-9]*\).*/\1/p' err.txt)" 'BEGIN {
-			printf "%-10s %8.2f %8.2f %10.3g %8.0f %9.1f  %s\n", k, w, u + s, 2 * 80468 * 81 / (u + s), m / 1024, b / 1e6, e }'
-	else
-		printf '%-10s failed: %s\n' $k "$(head -c 150 err.txt)"
-	fi
+# 5 cm (6.5 M nodes, -n 2) and on a 35 m road (1751 x 81 nodes, -n 10)
+# for every stationary kernel (the model's sigma2 and ell; matern with
+# nu = 1.2): the non-separable ones on a cross-track circle per x
+# frequency, se and ou separable.  Whole process, realizations written
+# as rgrd (default zlib settings of rgrd(5)): CPU points/s (points /
+# user + sys, set-up included) and the file's size
+echo "== unconditional fft, whole process: mile x 4 m at 2 x 5 cm (6.5 M nodes) -n 2, 35 x 4 m (142 k nodes) -n 10"
+printf '%-9s %-5s %8s %10s %8s %9s  %s\n' kernel road cpu_s pts/s/cpu rss_MB size_MB embedding
+for k in se ou matern12 matern32 matern52 matern; do
+	printf '# format = grf-model 1\n# kernel = %s\n# dims = 2\n# mean = const\n# beta = 2.1\n# sigma2 = %s\n# ell = %s,%s\n# nugget = %s\n' $k $S2 $LX $LY $NUG > p_$k.grf
+	[ $k != matern ] || echo '# nu = 1.2' >> p_$k.grf
+	echo 'x,y,z' >> p_$k.grf
+	for road in "mile 1609.344 2 80468" "35m 35 10 1751"; do
+		set -- $road
+		if /usr/bin/time -f '%e %U %S %M' -o t.txt "$BIN/grf-sample" -v -m p_$k.grf -R 0/$2/0/4 -I $DX/$DY --prior --method fft -n $3 -o road.rgrd 2> err.txt; then
+			read -r w u s m < t.txt
+			awk -v k=$k -v r=$1 -v n=$(($3 * $4 * 81)) -v u=$u -v s=$s -v m=$m -v b=$(wc -c < road.rgrd) -v e="$(sed -n 's/.*circulant embedding \([0-9]* x [0-9.]*\).*/\1/p' err.txt)" 'BEGIN {
+				printf "%-9s %-5s %8.2f %10.3g %8.0f %9.1f  %s\n", k, r, u + s, n / (u + s), m / 1024, b / 1e6, e }'
+		else
+			printf '%-9s %-5s failed: %s\n' $k $1 "$(head -c 150 err.txt)"
+		fi
+	done
 done
 fi
 

@@ -40,6 +40,18 @@
  *           An axis of n nodes is embedded in n + L nodes instead of
  *           2 (n - 1) when the kernel's reach L (below 1e-16 sigma2
  *           beyond it) makes that shorter: a long road costs half.
+ *           A kernel that is not separable (matern12/32/52, matern; se
+ *           beyond 512 lateral nodes) is embedded along x alone too,
+ *           and each x frequency k (independent of the others) gets a
+ *           cross-track circle of its own for its covariance along y,
+ *           t_k(j) = sum_i c(i, j) cos(2 pi k i / mx): cny + R_k nodes
+ *           where t_k falls below 1e-16 t_0(0) within R_k lags, else
+ *           the classic 2 (cny - 1) grown until non-negative definite
+ *           (Dietrich & Newsam per frequency).  The field's covariance
+ *           on the lattice is the kernel's to that tolerance; most
+ *           frequencies of a long road need far less than the 2-D
+ *           embedding's one circle for all (the mile at 2 x 5 cm:
+ *           a mean of 119-124 for 81 nodes instead of 160-360).
  *           Data anywhere else (off the lattice, scattered, outside the
  *           region): the prior draw at a datum is the circulant draw's
  *           own trigonometric interpolant there, evaluated from its
@@ -80,7 +92,11 @@
  * refined lattice (a <= (nx - 1) rx, b <= (ny - 1) ry; grid node (ix,
  * iy) is (ix rx, iy ry)) that is not a grid node GRF_NOISE_REFINE + a
  * ((ny - 1) ry + 1) + b, and the extra cross-track row j of data off
- * the lattice at x-node ix GRF_NOISE_ROWS + j mx + ix.  So an SE and an OU ensemble of one seed share
+ * the lattice at x-node ix GRF_NOISE_ROWS + j mx + ix; the padding of
+ * x frequency kx's cross-track circle (non-separable fft), drawn in the
+ * frequency domain with the law of the x transform of white noise,
+ * GRF_NOISE_SPEC + 2 (kx P + p) (real part) and + 1 (imaginary), p <
+ * the circle's length - cny, P the longest such.  So an SE and an OU ensemble of one seed share
  * their noise run by run, and a realization depends only on (seed,
  * index).
  */
