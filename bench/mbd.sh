@@ -2,8 +2,9 @@
 # bench/mbd.sh — mbd-run benchmarks (run by bench/run.sh, `make bench`).
 #
 # 1. Andrews' squeezing mechanism to t = 0.03 s at rtol = atol = 1e-8 (and
-#    1e-10), KLU and dense: solver wall time (the run's own wall_time_s,
-#    best of 5, so process start-up is left out), steps, residual and
+#    1e-10), KLU and dense: solver wall time (the run's own, the
+#    `wall S s` of mbd-run -v's last line on stderr, best of 5, so
+#    process start-up is left out), steps, residual and
 #    Jacobian evaluations, error at t = 0.03 against the Test Set for IVP
 #    Solvers; beside the peer bench/peer_andrews.py (the test set's
 #    7-angle formulation at index 1, scipy solve_ivp DOP853).
@@ -22,19 +23,21 @@ NMAX=${MBD_BENCH_NMAX:-50}
 REF='15.81077119629904 -15.75637105984298 4.082224013073101e-2 -0.5347301163226948 0.5244099658805304 0.5347301163226948 1.048080741042263'
 
 meta() { sed -n "s/^# $2 = //p" "$1"; }
+# wall ERR: the wall time (s) mbd-run -v reported in ERR
+wall() { sed -n 's/^mbd-run: done: .*, wall \([0-9.]*\) s$/\1/p' "$1"; }
 err() {
 	awk -F, -v ref="$REF" '/^#/ { next } !h { h = 1; split(ref, r, " "); next }
 	    { last = $0 } END { split(last, v, ","); m = 0
 	    for (i = 2; i <= 8; i++) { d = v[i] - r[i - 1]; if (d < 0) d = -d; if (d > m) m = d }
 	    printf "%.2g\n", m }' "$1"
 }
-# best wall_time_s of K runs of mbd-run ARGS..., the last run's file in out.csv
+# best wall time of K runs of mbd-run ARGS..., the last run's file in out.csv
 best_of() {
 	k=$1; shift
 	best=""
 	for i in $(seq "$k"); do
-		"$BIN/mbd-run" "$@" -o out.csv
-		w=$(meta out.csv wall_time_s)
+		"$BIN/mbd-run" -v "$@" -o out.csv 2> out.err
+		w=$(wall out.err)
 		if [ -z "$best" ] || awk "BEGIN{exit !($w < $best)}"; then best=$w; fi
 	done
 	echo "$best"
@@ -84,9 +87,9 @@ printf '%4s %7s %7s %10s %10s %8s %8s\n' N unknowns nnz "klu s" "dense s" ratio 
 for n in 5 10 20 50; do
 	[ "$n" -le "$NMAX" ] || continue
 	chain $n > chain$n.ini
-	"$BIN/mbd-run" -m chain$n.ini --linsol klu -c energy -o k.csv
-	"$BIN/mbd-run" -m chain$n.ini --linsol dense -c energy -o d.csv
-	wk=$(meta k.csv wall_time_s); wd=$(meta d.csv wall_time_s)
+	"$BIN/mbd-run" -v -m chain$n.ini --linsol klu -c energy -o k.csv 2> k.err
+	"$BIN/mbd-run" -v -m chain$n.ini --linsol dense -c energy -o d.csv 2> d.err
+	wk=$(wall k.err); wd=$(wall d.err)
 	printf '%4d %7d %7s %10.3f %10.3f %8.1f %8s\n' $n "$(meta k.csv unknowns)" \
 	    "$(meta k.csv jacobian_nnz)" "$wk" "$wd" \
 	    "$(awk "BEGIN{print $wd / $wk}")" "$(meta k.csv steps)/$(meta d.csv steps)"

@@ -540,12 +540,14 @@ main(int argc, char **argv)
 	setd(&meta, "last_step", st.last_step);
 	setd(&meta, "max_constraint_violation", st.max_phi);
 	setd(&meta, "max_velocity_violation", st.max_phiv);
-	kv_setf(&meta, NULL, "wall_time_s", "%.6f", cli_now() - t0);
 	if (csvio_write_meta(out, &meta, &e) != RQ_OK)
 		die_err(&e);
+	/* the wall time goes to standard error only: the output is the same
+	 * bytes for the same inputs */
 	cli_progress(&cc, "done: t = %g s, %ld steps, %ld residual and %ld "
-	    "Jacobian evaluations, max |Phi| %.3g, max |Phi_x v| %.3g", st.t,
-	    st.steps, st.res_evals, st.jac_evals, st.max_phi, st.max_phiv);
+	    "Jacobian evaluations, max |Phi| %.3g, max |Phi_x v| %.3g, wall "
+	    "%.6f s", st.t, st.steps, st.res_evals, st.jac_evals, st.max_phi,
+	    st.max_phiv, cli_now() - t0);
 	kv_free(&meta);
 	mbd_sim_free(sim);
 	mbd_system_free(s);

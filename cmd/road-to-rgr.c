@@ -25,7 +25,7 @@ usage(FILE *fp)
 	    "  crg-bin  ASAM OpenCRG binary (KDBI)\n"
 	    "  rdf      MSC ADAMS 3D shell road\n"
 	    "  obj      Wavefront OBJ mesh\n"
-	    "  xyz      CSV x,y,z[,mu]\n"
+	    "  xyz      CSV x,y,<layers> (z[,mu], z,std, ...)\n"
 	    "Without -f the format follows the -o suffix (.rgrd .crg .rdf .obj "
 	    ".csv .xyz).\n"
 	    "  -i INDEX     the frame with realization index INDEX (default: the "
@@ -37,6 +37,30 @@ usage(FILE *fp)
 	    "  -o FILE      write FILE atomically (default standard output)\n"
 	    "  -v           report what was converted on standard error\n"
 	    "  -h, --help   this text;  --version  the version\n", fp);
+}
+
+/* Warns of the layers of the list layers that format f does not carry:
+ * OpenCRG holds the elevation alone, RDF and OBJ the elevation and mu,
+ * rgrd and xyz every layer. */
+static void
+warn_dropped(road_fmt f, const char *layers)
+{
+	const char *p = strchr(layers, ',');
+	int n;
+
+	if (f == ROAD_FMT_RGRD || f == ROAD_FMT_XYZ)
+		return;
+	for (; p; p = strchr(p, ',')) {
+		n = (int)strcspn(++p, ",");
+		if (f == ROAD_FMT_CRG || f == ROAD_FMT_CRG_BIN || n != 2 ||
+		    strncmp(p, "mu", 2) != 0)
+			warn("warning: %s carries %s only; the %.*s layer is "
+			    "not written", f == ROAD_FMT_CRG || f ==
+			    ROAD_FMT_CRG_BIN ? "OpenCRG" : f == ROAD_FMT_RDF ?
+			    "RDF" : "OBJ", f == ROAD_FMT_CRG || f ==
+			    ROAD_FMT_CRG_BIN ? "elevation" : "elevation and mu",
+			    n, p);
+	}
 }
 
 int
@@ -148,10 +172,8 @@ main(int argc, char **argv)
 				    cli_in_name(in_path));
 			break;
 		}
-		if ((fmt == ROAD_FMT_CRG || fmt == ROAD_FMT_CRG_BIN) &&
-		    rgrd_layer_index(info.layers, "mu") >= 0)
-			warn("warning: OpenCRG carries elevation only; the mu "
-			    "layer is not written");
+		if (nroads == 0)
+			warn_dropped((road_fmt)fmt, info.layers);
 		refl = kv_get(&info.meta, "crg_reference_line");
 		if (refl && strncmp(refl, "curved", 6) == 0 &&
 		    strcmp(road_src_type(src), "crg") == 0)

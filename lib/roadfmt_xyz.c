@@ -1,5 +1,11 @@
 /*
- * roadfmt_xyz.c — roads as CSV `x,y,z[,mu]` rows: reader and writer.
+ * roadfmt_xyz.c — roads as CSV `x,y,z[,<layer>...]` rows: reader and
+ * writer.
+ *
+ * Layers: the columns after x and y are the road's layers, z first.  The
+ * writer writes every layer and records their names as `# layers =
+ * z,...`; the reader reads the layers that entry names, or without it z
+ * and an optional mu (other columns are ignored).
  *
  * Reader: the rows may come in any order.  The grid is the one named by
  * `# grid_x = x0,dx,nx` and `# grid_y = y0,dy,ny` metadata when present
@@ -12,8 +18,8 @@
  * carries several roads, each with that realization index.
  *
  * Writer: one row per node, x-slice by x-slice, y inner; missing nodes
- * are left out unless keep_nan.  Coordinates are written in the
- * shortest exact form of the double, z and mu in the shortest form
+ * (z NaN) are left out unless keep_nan.  Coordinates are written in the
+ * shortest exact form of the double, the layers in the shortest form
  * that reads back to the same float32.
  */
 #include "roadfmt_int.h"
@@ -31,8 +37,10 @@
  * margin): more means the points are scattered, not a grid. */
 #define LATTICE_FILL 16
 
+/* A data row: its node and line; its nl layer values are in a parallel
+ * array, row r's at val[r * nl]. */
 struct xyz_row {
-	double x, y, z, mu;
+	double x, y;
 	size_t line;
 };
 
@@ -105,15 +113,19 @@ grid_meta(const kv_list *m, const char *key, double *o, double *d,
 	return 1;
 }
 
+/* Fills rm from the n rows and their values (nl per row, the layers
+ * named by layers). */
 static int
-build_road(road_mem *rm, struct xyz_row *rows, size_t n, int has_mu,
-    const kv_list *meta, const char *name, rq_err *e)
+build_road(road_mem *rm, struct xyz_row *rows, const double *val, size_t n,
+    const char *layers, uint32_t nl, const kv_list *meta, const char *name,
+    rq_err *e)
 {
 	double *tmp = malloc((n ? n : 1) * sizeof *tmp);
 	size_t *owner = NULL, i;
 	char msg[256];
 	rgrd_info *g = &rm->info.g;
 	uint64_t nx, ny, nodes;
+	uint32_t l;
 	int rc = RQ_OK, gx, gy;
 
 	if (!tmp)
@@ -165,8 +177,8 @@ build_road(road_mem *rm, struct xyz_row *rows, size_t n, int has_mu,
 	}
 	g->nx = nx;
 	g->ny = (uint32_t)ny;
-	g->nlayers = has_mu ? 2 : 1;
-	strcpy(rm->info.layers, has_mu ? "z,mu" : "z");
+	g->nlayers = nl;
+	snprintf(rm->info.layers, sizeof rm->info.layers, "%s", layers);
 	rm->v = malloc((size_t)nodes * g->nlayers * sizeof(float));
 	owner = calloc((size_t)nodes, sizeof *owner);
 	if (!rm->v || !owner) {
@@ -187,9 +199,8 @@ build_road(road_mem *rm, struct xyz_row *rows, size_t n, int has_mu,
 			goto out;
 		}
 		owner[slot] = rows[i].line;
-		rm->v[base + b] = (float)rows[i].z;
-		if (has_mu)
-			rm->v[base + ny + b] = (float)rows[i].mu;
+		for (l = 0; l < nl; l++)
+			rm->v[base + l * ny + b] = (float)val[i * nl + l];
 	}
 out:
 	free(tmp);
@@ -197,54 +208,102 @@ out:
 	return rc;
 }
 
+/* Splits the layer list s (comma-separated, at most RGRD_MAX_LAYERS
+ * names) into buf, name[l] pointing into it; returns the count, or -1 if
+ * the list is empty, too long or has an empty name. */
+static int
+split_layers(const char *s, char buf[ROAD_LAYERS_MAX],
+    const char *name[RGRD_MAX_LAYERS])
+{
+	char *p;
+	int n = 0;
+
+	if (snprintf(buf, ROAD_LAYERS_MAX, "%s", s) >= ROAD_LAYERS_MAX)
+		return -1;
+	for (p = buf;; p++) {
+		if (n == RGRD_MAX_LAYERS)
+			return -1;
+		name[n++] = p;
+		p += strcspn(p, ",");
+		if (p == name[n - 1])
+			return -1;
+		if (*p == '\0')
+			return n;
+		*p = '\0';
+	}
+}
+
 int
 road_xyz_read(road_src **out, FILE *fp, const char *name, rq_err *e)
 {
 	csvio_reader *r = NULL;
 	struct xyz_row *rows = NULL;
-	double *frame = NULL;
+	double *frame = NULL, *val = NULL;
 	road_mem *roads = NULL;
 	size_t n = 0, cap = 0, nroads = 0, i, a;
-	long cx, cy, cz, cmu, cf;
-	int rc;
+	long cx, cy, cl[RGRD_MAX_LAYERS], cf;
+	const char *lname[RGRD_MAX_LAYERS], *ls;
+	char lbuf[ROAD_LAYERS_MAX], layers[ROAD_LAYERS_MAX];
+	int rc, nl, l;
 
 	if ((rc = csvio_reader_open(&r, fp, name, e)) != RQ_OK)
 		return rc;
 	if ((cx = csvio_require(r, "x", e)) < 0 ||
 	    (cy = csvio_require(r, "y", e)) < 0 ||
-	    (cz = csvio_require(r, "z", e)) < 0) {
+	    (cl[0] = csvio_require(r, "z", e)) < 0) {
 		rc = RQ_EDATA;
 		goto done;
 	}
-	cmu = csvio_find(r, "mu");
+	/* the layers: those `# layers` names (this writer's), else z[,mu] */
+	if ((ls = kv_get(csvio_meta(r), "layers"))) {
+		if ((nl = split_layers(ls, lbuf, lname)) < 0 ||
+		    strcmp(lname[0], "z") != 0) {
+			rc = rq_err_set(e, RQ_EDATA, "%s: metadata layers = %s: "
+			    "expected up to %d comma-separated column names, z "
+			    "first", name, ls, RGRD_MAX_LAYERS);
+			goto done;
+		}
+		for (l = 1; l < nl; l++)
+			if ((cl[l] = csvio_require(r, lname[l], e)) < 0) {
+				rc = RQ_EDATA;
+				goto done;
+			}
+		snprintf(layers, sizeof layers, "%s", ls);
+	} else {
+		nl = (cl[1] = csvio_find(r, "mu")) >= 0 ? 2 : 1;
+		strcpy(layers, nl == 2 ? "z,mu" : "z");
+	}
 	cf = csvio_find(r, "frame");
 	while ((rc = csvio_next(r, e)) == 1) {
 		struct xyz_row *w;
 		if (n == cap) {
 			size_t nc = cap ? 2 * cap : 4096;
 			struct xyz_row *q = realloc(rows, nc * sizeof *q);
-			double *f = cf >= 0 ? realloc(frame, nc * sizeof *f) :
-			    frame;
-			if (!q || (cf >= 0 && !f)) {
-				free(q ? q : rows);
-				rows = NULL;
+			double *v, *f;
+			if (q)
+				rows = q;
+			v = q ? realloc(val, nc * (size_t)nl * sizeof *v) : NULL;
+			if (v)
+				val = v;
+			f = v && cf >= 0 ? realloc(frame, nc * sizeof *f) : frame;
+			if (!q || !v || (cf >= 0 && !f)) {
 				rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 				goto done;
 			}
-			rows = q;
 			frame = f;
 			cap = nc;
 		}
 		w = &rows[n];
 		w->line = csvio_line(r);
-		w->mu = NAN;
 		if ((rc = csvio_double(r, (size_t)cx, &w->x, 0, e)) ||
 		    (rc = csvio_double(r, (size_t)cy, &w->y, 0, e)) ||
-		    (rc = csvio_double(r, (size_t)cz, &w->z, CSVIO_ALLOW_NAN,
-		    e)) || (cmu >= 0 && (rc = csvio_double(r, (size_t)cmu,
-		    &w->mu, CSVIO_ALLOW_NAN, e))) || (cf >= 0 &&
-		    (rc = csvio_double(r, (size_t)cf, &frame[n], 0, e))))
+		    (cf >= 0 && (rc = csvio_double(r, (size_t)cf, &frame[n], 0,
+		    e))))
 			goto done;
+		for (l = 0; l < nl; l++)
+			if ((rc = csvio_double(r, (size_t)cl[l],
+			    &val[n * (size_t)nl + (size_t)l], CSVIO_ALLOW_NAN, e)))
+				goto done;
 		if (cf >= 0 && (frame[n] < 0 || frame[n] != floor(frame[n]) ||
 		    frame[n] > 9007199254740992.0)) {
 			rc = rq_err_set(e, RQ_EDATA, "%s:%zu: frame must be a "
@@ -281,8 +340,9 @@ road_xyz_read(road_src **out, FILE *fp, const char *name, rq_err *e)
 		}
 		roads = q;
 		memset(&roads[nroads], 0, sizeof roads[nroads]);
-		if ((rc = build_road(&roads[nroads], rows + a, b - a, cmu >= 0,
-		    csvio_meta(r), name, e)) != RQ_OK) {
+		if ((rc = build_road(&roads[nroads], rows + a, val + a *
+		    (size_t)nl, b - a, layers, (uint32_t)nl, csvio_meta(r), name,
+		    e)) != RQ_OK) {
 			nroads++;
 			goto done;
 		}
@@ -301,11 +361,13 @@ road_xyz_read(road_src **out, FILE *fp, const char *name, rq_err *e)
 			const char *s = kv_get(csvio_meta(r), "seed");
 			roads[nroads].info.g.seed = s ? strtoull(s, NULL, 10) : 0;
 		}
-		/* index and seed live in the geometry, not the metadata */
+		/* index, seed and layers live in the road_info, not the
+		 * metadata */
 		kv_del(&roads[nroads].info.meta, "index");
 		kv_del(&roads[nroads].info.meta, "seed");
 		kv_del(&roads[nroads].info.meta, "grid_x");
 		kv_del(&roads[nroads].info.meta, "grid_y");
+		kv_del(&roads[nroads].info.meta, "layers");
 		a = b;
 	}
 	rc = road_src_mem_new(out, roads, nroads, "xyz", e);
@@ -318,6 +380,7 @@ done:
 	}
 	free(roads);
 	free(rows);
+	free(val);
 	free(frame);
 	csvio_reader_free(r);
 	return rc;
@@ -327,18 +390,20 @@ done:
 struct sink_xyz {
 	road_sink k;
 	rgrd_info g;
-	int imu;
 	uint64_t slices;
 	char layers[ROAD_LAYERS_MAX];
+	char *line;       /* one row's text */
+	size_t line_cap;
 };
 
 static int
 xyz_begin(road_sink *k, const road_info *info, rq_err *e)
 {
 	struct sink_xyz *p = (struct sink_xyz *)k;
-	const char *names[5];
+	const char *names[3 + RGRD_MAX_LAYERS], *lname[RGRD_MAX_LAYERS];
+	char lbuf[ROAD_LAYERS_MAX];
 	size_t n = 0;
-	int rc;
+	int rc, nl, l;
 
 	if (k->nroads > 1) {
 		if (strcmp(p->layers, info->layers) != 0)
@@ -347,13 +412,28 @@ xyz_begin(road_sink *k, const road_info *info, rq_err *e)
 			    p->layers, info->layers);
 	} else {
 		kv_list meta = { 0 };
+		if ((nl = split_layers(info->layers, lbuf, lname)) < 0 ||
+		    (uint32_t)nl != info->g.nlayers)
+			return rq_err_set(e, RQ_EARG, "%s: layer list '%s' for "
+			    "%lu layers", k->name, info->layers,
+			    (unsigned long)info->g.nlayers);
+		for (l = 0; l < nl; l++)
+			if (strcmp(lname[l], "x") == 0 || strcmp(lname[l], "y") ==
+			    0 || strcmp(lname[l], "frame") == 0)
+				return rq_err_set(e, RQ_EARG, "%s: a layer named "
+				    "'%s' cannot be an xyz column", k->name,
+				    lname[l]);
 		memcpy(p->layers, info->layers, sizeof p->layers);
-		p->imu = rgrd_layer_index(info->layers, "mu");
+		/* a row: frame, x, y and each layer (at most 40 bytes each) */
+		p->line_cap = (3 + (size_t)nl) * 40 + 2;
+		if (!(p->line = malloc(p->line_cap)))
+			return rq_err_set(e, RQ_ENOMEM, "out of memory");
 		if ((rc = kv_merge(&meta, &info->meta, e)) != RQ_OK ||
 		    (rc = kv_setf(&meta, e, "grid_x", "%.17g,%.17g,%llu",
 		    info->g.x0, info->g.dx, (unsigned long long)info->g.nx)) ||
 		    (rc = kv_setf(&meta, e, "grid_y", "%.17g,%.17g,%lu",
 		    info->g.y0, info->g.dy, (unsigned long)info->g.ny)) ||
+		    (nl > 1 && (rc = kv_set(&meta, "layers", info->layers, e))) ||
 		    (!k->opts.frame_column && ((rc = kv_setf(&meta, e,
 		    "index", "%llu", (unsigned long long)info->g.index)) ||
 		    (rc = kv_setf(&meta, e, "seed", "%llu",
@@ -369,9 +449,8 @@ xyz_begin(road_sink *k, const road_info *info, rq_err *e)
 			names[n++] = "frame";
 		names[n++] = "x";
 		names[n++] = "y";
-		names[n++] = "z";
-		if (p->imu >= 0)
-			names[n++] = "mu";
+		for (l = 0; l < nl; l++)
+			names[n++] = lname[l];
 		if ((rc = csvio_write_header(k->fp, names, n, e)) != RQ_OK)
 			return rc;
 	}
@@ -384,22 +463,24 @@ static int
 xyz_slice(road_sink *k, const float *s, rq_err *e)
 {
 	struct sink_xyz *p = (struct sink_xyz *)k;
-	char fr[32] = "", xs[40], ys[40], zs[40], ms[40];
-	uint32_t j;
+	char fr[32] = "", xs[40];
+	uint32_t j, l;
 
 	if (k->opts.frame_column)
 		snprintf(fr, sizeof fr, "%llu,", (unsigned long long)p->g.index);
 	csvio_fmt_double(xs, road_x(&p->g, p->slices));
 	for (j = 0; j < p->g.ny; j++) {
+		char *q = p->line;
 		if (isnan(s[j]) && !k->opts.keep_nan)
 			continue;
-		csvio_fmt_double(ys, road_y(&p->g, j));
-		csvio_fmt_float(zs, s[j]);
-		if (p->imu >= 0) {
-			csvio_fmt_float(ms, s[(size_t)p->imu * p->g.ny + j]);
-			fprintf(k->fp, "%s%s,%s,%s,%s\n", fr, xs, ys, zs, ms);
-		} else
-			fprintf(k->fp, "%s%s,%s,%s\n", fr, xs, ys, zs);
+		q += sprintf(q, "%s%s,", fr, xs);
+		q += csvio_fmt_double(q, road_y(&p->g, j));
+		for (l = 0; l < p->g.nlayers; l++) {
+			*q++ = ',';
+			q += csvio_fmt_float(q, s[(size_t)l * p->g.ny + j]);
+		}
+		*q++ = '\n';
+		fwrite(p->line, 1, (size_t)(q - p->line), k->fp);
 	}
 	p->slices++;
 	return road_sink_check(k, e);
@@ -421,6 +502,7 @@ static void
 xyz_free(road_sink *k)
 {
 	road_sink_fini(k);
+	free(((struct sink_xyz *)k)->line);
 	free(k);
 }
 

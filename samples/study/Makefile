@@ -189,8 +189,7 @@ $(OUT)/model-%.grf: $(MEAS) | $(TMP)
 	mv $(TMP)/$(@F) $@
 
 ## ---- One run: a posterior road through the vehicle -----------------------------
-# runs/K/I.csv, road I of kernel K, never stored (a pipe); mbd-run's wall
-# time, the one figure that differs between identical runs, is left out.
+# runs/K/I.csv, road I of kernel K, never stored (a pipe).
 # Under SCHEDULER=parallel or slurm the scheduler's makes (SCHEDULER=local)
 # make the runs along with the stats; this make only waits for them, so
 # that the figures and paired differences that read runs never make one
@@ -198,9 +197,8 @@ $(OUT)/model-%.grf: $(MEAS) | $(TMP)
 ifeq ($(SCHEDULER),local)
 $(OUT)/runs/%.csv: $(OUT)/model-$$(*D).grf $(VEHICLE) | $(TMP)
 	@mkdir -p $(@D)
-	$(call SAMPLE,$(*D),$(*F)) | $(DRIVE) -o $(TMP)/$(*D)-$(*F).run
-	grep -v '^# wall_time_s = ' $(TMP)/$(*D)-$(*F).run > $(TMP)/$(*D)-$(*F).csv
-	mv $(TMP)/$(*D)-$(*F).csv $@; rm -f $(TMP)/$(*D)-$(*F).run
+	$(call SAMPLE,$(*D),$(*F)) | $(DRIVE) -o $(TMP)/$(*D)-$(*F).csv
+	mv $(TMP)/$(*D)-$(*F).csv $@
 else
 $(RUNFILES): $(STATS) ;
 endif

@@ -58,11 +58,13 @@ check "andrews (coloured FD): |Phi|, |Phi_x v| < 1e-8" sh -c "awk 'BEGIN{exit !(
 check "andrews (coloured FD): residual calls for the Jacobian recorded" \
     test "$(meta a-fd.csv fd_residual_evals)" -gt 0
 for k in steps residual_evals jacobian_evals linear_setups newton_iterations \
-    newton_failures error_test_failures last_order last_step wall_time_s; do
+    newton_failures error_test_failures last_order last_step max_velocity_violation; do
 	check "andrews: trailing metadata $k" test -n "$(meta a-klu.csv $k)"
 done
 check "andrews: the metadata after the rows follows the last row" \
-    sh -c "tail -n 1 a-klu.csv | grep -q '^# wall_time_s = '"
+    sh -c "tail -n 1 a-klu.csv | grep -q '^# max_velocity_violation = '"
+check "no wall time in the output (it is the one figure that differs between runs)" \
+    sh -c "! grep -q 'wall' a-klu.csv"
 
 # --- pendulum: energy and period ---------------------------------------
 mbd-run -m "$M/pendulum.ini" -o pend.csv
@@ -215,9 +217,10 @@ check "-c patterns select K1.* (19 body and 2 x 3 marker channels) and spring.f"
     test "$(grep -v '^#' sel.csv | head -n 1 | tr ',' '\n' | wc -l)" -eq 27
 check "-t and --dt-out: 6 rows to t = 0.005" test "$(grep -vc '^#' sel.csv)" -eq 7
 mbd-run -m "$M/andrews.ini" -t 0.005 > run1.csv
-mbd-run -m "$M/andrews.ini" -t 0.005 > run2.csv
-check "two runs: the same bytes but for the wall time" \
-    sh -c "grep -v wall_time run1.csv > r1 && grep -v wall_time run2.csv > r2 && cmp -s r1 r2"
+mbd-run -v -m "$M/andrews.ini" -t 0.005 > run2.csv 2> run2.err
+check "two runs (one with -v): the same bytes" cmp -s run1.csv run2.csv
+check "-v: the wall time on standard error, in the last line" \
+    sh -c "tail -n 1 run2.err | grep -q '^mbd-run: done: .*, wall [0-9.]* s\$'"
 check "metadata: program, model, CRC-32, formulation" sh -c \
     "grep -q '^# program = mbd-run ' run1.csv && grep -q '^# model_crc32 = [0-9a-f]\{8\}$' run1.csv && grep -q '^# formulation = GGL' run1.csv"
 

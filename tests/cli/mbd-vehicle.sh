@@ -321,8 +321,7 @@ check "metadata: total_mass, the vehicle digest, solver statistics" sh -c \
     "grep -q '^# total_mass = ' st.csv && grep -q '^# vehicle_crc32 = ' st.csv && grep -q '^# jacobian_evals = ' st.csv"
 mbd-run -V "$V" --flat --speed 0 -t 0.2 --dt-out 0.1 \
     -c "*_tire_fz,*_tire_cpx,*_spring_length,cg_z,$BODIES" -o st2.csv
-check "deterministic: the same run writes the same rows" sh -c \
-    "grep -v wall_time st.csv > a.txt; grep -v wall_time st2.csv > b.txt; cmp -s a.txt b.txt"
+check "deterministic: the same run writes the same bytes" cmp -s st.csv st2.csv
 
 # --- failure paths ------------------------------------------------------------
 sed 's/^uca.mass = 5.813$/uca.mas = 5.813/' "$V" > bad.ini

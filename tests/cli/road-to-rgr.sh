@@ -40,6 +40,25 @@ grep -v '^#' all.csv | awk -F, "$round" | awk -F, '$1>=731.999 && $1<=734.001 &&
 check "-R alone copies the nodes exactly (201 x 101)" test "$(wc -l < crop1)" -eq $((201 * 101)) -a -z "$(comm -3 crop1 crop2)"
 expect 2 'outside the road' "-R outside the road is a usage error" $R -R 700/734/0/1 "$BB"
 
+# --- several layers: grf-sample --mean --std (z,std) --------------------
+$R -R 730/733/-1.2192/1.2192 -I 0.0762/1.2192 -f xyz -o m3.csv bb.rgrd
+grf-fit -k se m3.csv -o m3.grf
+G="-R 730/733/-1.2/1.2 -I 0.05/0.4"
+grf-sample -m m3.grf $G --mean --std | $R -f xyz -o ms.csv
+grf-sample -m m3.grf $G --mean | $R -f xyz | grep -v '^#' > mean.body
+grf-sample -m m3.grf $G --std | $R -f xyz | grep -v '^#' > std.body
+check "xyz of a z,std road: '# layers = z,std', columns x,y,z,std" \
+    sh -c "grep -qx '# layers = z,std' ms.csv && grep -v '^#' ms.csv | head -n 1 | grep -qx 'x,y,z,std'"
+check "xyz z,std: 61 x 7 rows, z = --mean's and std = --std's, node by node" sh -c \
+    "test \$(grep -vc '^#' ms.csv) -eq $((61 * 7 + 1)) &&
+     grep -v '^#' ms.csv | cut -d, -f1-3 | cmp -s - mean.body &&
+     grep -v '^#' ms.csv | cut -d, -f1,2,4 | sed 1s/std/z/ | cmp -s - std.body"
+$R -f rgrd ms.csv | $R -f xyz | grep -v '^#' > back.ms
+check "xyz z,std -> rgrd -> xyz keeps both layers" sh -c "grep -v '^#' ms.csv | cmp -s - back.ms"
+$R -f crg -o ms.crg ms.csv 2> ms.warn
+check "crg of a z,std road: the std layer dropped with a warning" \
+    grep -q 'OpenCRG carries elevation only; the std layer is not written' ms.warn
+
 # --- frames ---------------------------------------------------------------
 printf 'frame,x,y,z\n3,0,0,1\n3,1,0,2\n3,0,1,3\n3,1,1,4\n8,0,0,5\n8,1,0,6\n8,0,1,7\n8,1,1,8\n' > frames.csv
 check "multi-frame csv -> rgrd (-i all)" $R -i all -o frames.rgrd frames.csv

@@ -559,6 +559,104 @@ test_xyz(void)
 	fclose(fp);
 }
 
+/* Writes a 4 x 3 road of the layers named by layers (nl of them; layer l
+ * of node (i, j) = (l + 1) * (0.1 i + 0.01 j) + 1e-7 l, z missing at
+ * (2, 1)) through the xyz sink into a malloc'd buffer, or NULL. */
+static char *
+write_layers(const char *layers, uint32_t nl, size_t *len, rq_err *e)
+{
+	char *buf = NULL;
+	FILE *fp = open_memstream(&buf, len);
+	road_sink *k;
+	road_info in = test_info(4, 3, 0);
+	float s[3 * RGRD_MAX_LAYERS];
+	uint64_t i;
+	uint32_t j, l;
+	int rc;
+
+	in.g.nlayers = nl;
+	snprintf(in.layers, sizeof in.layers, "%s", layers);
+	rc = road_sink_new(&k, ROAD_FMT_XYZ, fp, "mem", NULL, e);
+	if (rc == RQ_OK)
+		rc = road_sink_begin(k, &in, e);
+	for (i = 0; rc == RQ_OK && i < 4; i++) {
+		for (l = 0; l < nl; l++)
+			for (j = 0; j < 3; j++)
+				s[l * 3 + j] = (float)((l + 1) * (0.1 * (double)i +
+				    0.01 * j) + 1e-7 * l);
+		if (i == 2)
+			s[1] = NAN;
+		rc = road_sink_slice(k, s, e);
+	}
+	if (rc == RQ_OK)
+		rc = road_sink_end(k, e);
+	road_sink_free(k);
+	fclose(fp);
+	road_info_clear(&in);
+	if (rc != RQ_OK) {
+		free(buf);
+		return NULL;
+	}
+	return buf;
+}
+
+/* xyz with several layers: every layer a column, `# layers` recorded,
+ * read back exactly; a layer that would clash with x, y or frame. */
+static void
+test_xyz_layers(void)
+{
+	size_t len;
+	rq_err e;
+	road_info in;
+	char *buf = write_layers("z,std,mu", 3, &len, &e);
+	float *v;
+
+	if (!OK(buf != NULL, "xyz writes a road of 3 layers z,std,mu"))
+		return;
+	OK(strstr(buf, "\n# layers = z,std,mu\n") != NULL &&
+	    strstr(buf, "\nx,y,z,std,mu\n") != NULL,
+	    "xyz: columns x,y,z,std,mu after '# layers = z,std,mu'");
+	OK(strstr(buf, "\n12.54,-0.35,0.2,0.4000001,0.6000002\n") != NULL &&
+	    strstr(buf, "12.54,-0.3,") == NULL, "xyz: node (2, 0) holds every "
+	    "layer; the node with z missing is left out");
+	v = read_road(buf, len, &in, &e);
+	if (OK(v != NULL && in.g.nx == 4 && in.g.ny == 3 && in.g.nlayers == 3 &&
+	    strcmp(in.layers, "z,std,mu") == 0 && !kv_get(&in.meta, "layers"),
+	    "xyz read back: 4 x 3 nodes, layers z,std,mu (%s)", v ? in.layers :
+	    e.msg)) {
+		int ok = 1;
+		uint32_t i, j, l;
+		for (i = 0; i < 4; i++)
+			for (l = 0; l < 3; l++)
+				for (j = 0; j < 3; j++) {
+					float w = (float)((l + 1) * (0.1 * i + 0.01 *
+					    j) + 1e-7 * l), g = v[(i * 3 + l) * 3 + j];
+					ok &= i == 2 && j == 1 ? isnan(g) : g == w;
+				}
+		OK(ok, "xyz read back: every layer's float32 exact, the "
+		    "missing node missing in every layer");
+	}
+	free(v);
+	road_info_clear(&in);
+	free(buf);
+
+	buf = write_layers("z,frame", 2, &len, &e);
+	OK(!buf && strstr(e.msg, "a layer named 'frame' cannot be an xyz "
+	    "column"), "xyz refuses a layer named frame: %s", e.msg);
+	free(buf);
+	{
+		static const char text[] = "# layers = z,std\nx,y,z\n0,0,1\n";
+		FILE *fp = fmemopen((void *)text, strlen(text), "r");
+		road_src *s = NULL;
+		OK(road_src_open(&s, fp, "in.csv", &e) != RQ_OK &&
+		    strstr(e.msg, "missing column \"std\""), "xyz reader: a "
+		    "layer that '# layers' names and the header lacks: %s",
+		    e.msg);
+		road_src_free(s);
+		fclose(fp);
+	}
+}
+
 static void
 test_resample(void)
 {
@@ -682,6 +780,7 @@ main(void)
 	test_crg_fixtures();
 	test_mesh();
 	test_xyz();
+	test_xyz_layers();
 	test_resample();
 	test_detect_pipe();
 	return tap_done();
