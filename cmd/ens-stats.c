@@ -20,7 +20,7 @@
 enum {
 	OPT_LEVEL = CLI_OPT_FIRST_PRIVATE, OPT_LONG, OPT_ENVELOPE,
 	OPT_RESAMPLE, OPT_PER_RUN, OPT_SUMMARY, OPT_RAINFLOW, OPT_ISO,
-	OPT_THRESHOLD, OPT_STATE, OPT_MERGE, OPT_MAX_OPEN
+	OPT_THRESHOLD, OPT_STATE, OPT_MERGE, OPT_MAX_OPEN, OPT_PAIRED
 };
 
 /* descriptors kept free besides the run files: stdio, outputs, spool */
@@ -33,13 +33,14 @@ usage(FILE *fp)
 {
 	fputs("usage: ens-stats [-c PATTERN] [-q P,...] [--level L] [--long] "
 	    "[--envelope]\n"
-	    "                 [--resample] [--per-run FILE] [--summary FILE]\n"
+	    "                 [--resample] [--paired] [--per-run FILE] "
+	    "[--summary FILE]\n"
 	    "                 [--rainflow m=M,neq=N[,gate=G]] "
 	    "[--iso2631 CHANNEL[=wk|wd],...]\n"
 	    "                 [--threshold METRIC=VALUE] [--max-open N] "
 	    "[-o FILE] [-v] [-@] FILE...\n"
-	    "       ens-stats --state FILE [-c PATTERN] [--resample] [-@] "
-	    "FILE...\n"
+	    "       ens-stats --state FILE [-c PATTERN] [--resample] [--paired] "
+	    "[-@] FILE...\n"
 	    "       ens-stats --merge [options as above] STATE...\n"
 	    "Statistics of an ensemble of runs (CSV t,<channel>...), step by "
 	    "step across the runs.\n"
@@ -52,6 +53,10 @@ usage(FILE *fp)
 	    "<channel>_<stat> columns\n"
 	    "  --envelope     add the simultaneous band env_lo, env_hi\n"
 	    "  --resample     interpolate runs onto the first run's times\n"
+	    "  --paired       the inputs are runs A_0.. then as many B_0..: the "
+	    "statistics\n"
+	    "                 of the differences A_k - B_k (common random "
+	    "numbers)\n"
 	    "  --per-run FILE write the metrics of each run to FILE\n"
 	    "  --summary FILE write the distribution of each metric across "
 	    "runs to FILE\n"
@@ -140,6 +145,7 @@ main(int argc, char **argv)
 		{ "state", required_argument, NULL, OPT_STATE },
 		{ "merge", no_argument, NULL, OPT_MERGE },
 		{ "max-open", required_argument, NULL, OPT_MAX_OPEN },
+		{ "paired", no_argument, NULL, OPT_PAIRED },
 		CLI_COMMON_LONG,
 		{ NULL, 0, NULL, 0 }
 	};
@@ -154,10 +160,11 @@ main(int argc, char **argv)
 	char **files = NULL, *line = NULL;
 	size_t nfiles = 0, cap = 0, linecap = 0, npat = 0, niso = 0, nthr = 0;
 	size_t nq = 3, i;
-	int c, merge = 0, names_stdin = 0, q_given = 0;
+	int c, merge = 0, names_stdin = 0, q_given = 0, paired = 0;
 	uint64_t max_open = 0;
 	ens_runs *rs = NULL;
 	ens_merge *mg = NULL;
+	ens_paired *pr = NULL;
 	ens_report rep;
 	ens_src src;
 	struct rlimit rl;
@@ -253,6 +260,9 @@ main(int argc, char **argv)
 		case OPT_MERGE:
 			merge = 1;
 			break;
+		case OPT_PAIRED:
+			paired = 1;
+			break;
 		case OPT_MAX_OPEN:
 			if (cli_parse_u64(optarg, &max_open) != 0 || max_open < 1)
 				cli_opt_error(&cc, "--max-open: expected a count "
@@ -273,6 +283,9 @@ main(int argc, char **argv)
 	    q_given || o.rainflow || niso || nthr || cc.out_path))
 		cli_opt_error(&cc, "--state writes the state only: the table "
 		    "options belong to the --merge that reads it");
+	if (merge && paired)
+		cli_opt_error(&cc, "--paired pairs run files: give the runs "
+		    "(--state of the pairs, then --merge of those states)");
 	if (merge && (npat || ro.resample || max_open))
 		cli_opt_error(&cc, "--merge reads the channels and times of the "
 		    "states: -c, --resample and --max-open do not apply");
@@ -331,6 +344,14 @@ main(int argc, char **argv)
 		    &e) != RQ_OK)
 			die_err(&e);
 		ens_runs_src(rs, &src);
+		if (paired) {
+			if (nfiles % 2 != 0)
+				cli_usage_error("--paired: %zu runs are not two sets "
+				    "of the same size", nfiles);
+			if (ens_paired_open(&pr, &src, &e) != RQ_OK)
+				die_err(&e);
+			ens_paired_src(pr, &src);
+		}
 	}
 	cli_progress(&cc, "%zu runs, %zu channels%s", src.nruns, src.nchan,
 	    !merge && max_open && nfiles > max_open ? "; more runs than "
@@ -381,6 +402,7 @@ main(int argc, char **argv)
 				    src.chan[i], rep.inside_q[i], rep.inside_pi[i]);
 		ens_report_free(&rep);
 	}
+	ens_paired_free(pr);
 	ens_runs_free(rs);
 	ens_merge_free(mg);
 	for (i = 0; i < niso; i++)

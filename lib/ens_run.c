@@ -813,3 +813,95 @@ ens_runs_free(ens_runs *rs)
 	kv_free(&rs->meta);
 	free(rs);
 }
+
+/* --- paired differences ----------------------------------------------------- */
+
+struct ens_paired {
+	ens_src in;
+	size_t n;        /* pairs */
+	double *both;    /* a step of in: nchan x 2n values */
+	char **names;    /* "A_k - B_k" */
+	kv_list meta;
+};
+
+static int
+paired_next(void *ctx, double *t, double *vals, rq_err *e)
+{
+	struct ens_paired *p = ctx;
+	size_t n = p->n, c, k;
+	int rc = p->in.next(p->in.ctx, t, p->both, e);
+
+	if (rc != 1)
+		return rc;
+	for (c = 0; c < p->in.nchan; c++) {
+		const double *a = p->both + c * 2 * n, *b = a + n;
+		for (k = 0; k < n; k++)
+			vals[c * n + k] = a[k] - b[k];
+	}
+	return 1;
+}
+
+int
+ens_paired_open(ens_paired **out, const ens_src *in, rq_err *e)
+{
+	struct ens_paired *p;
+	size_t n = in->nruns / 2, k;
+
+	*out = NULL;
+	if (in->nruns % 2 != 0 || n == 0)
+		return rq_err_set(e, RQ_EARG, "paired runs: %zu runs are not two "
+		    "sets of the same size (A_0 .. A_n-1, then B_0 .. B_n-1)",
+		    in->nruns);
+	if (!(p = calloc(1, sizeof *p)))
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
+	p->in = *in;
+	p->n = n;
+	if (!(p->both = malloc((in->nchan ? in->nchan : 1) * 2 * n *
+	    sizeof *p->both)) || !(p->names = calloc(n, sizeof *p->names))) {
+		ens_paired_free(p);
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
+	}
+	for (k = 0; k < n; k++) {
+		size_t len = strlen(in->run[k]) + strlen(in->run[n + k]) + 4;
+		if (!(p->names[k] = malloc(len))) {
+			ens_paired_free(p);
+			return rq_err_set(e, RQ_ENOMEM, "out of memory");
+		}
+		snprintf(p->names[k], len, "%s - %s", in->run[k], in->run[n + k]);
+	}
+	if (kv_merge(&p->meta, in->meta, e) != RQ_OK ||
+	    kv_set(&p->meta, "paired", "A_k - B_k: run k of the first half "
+	    "of the inputs minus run k of the second", e) != RQ_OK) {
+		ens_paired_free(p);
+		return RQ_ENOMEM;
+	}
+	*out = p;
+	return RQ_OK;
+}
+
+void
+ens_paired_src(ens_paired *p, ens_src *src)
+{
+	src->nruns = p->n;
+	src->nchan = p->in.nchan;
+	src->chan = p->in.chan;
+	src->run = (const char *const *)p->names;
+	src->meta = &p->meta;
+	src->next = paired_next;
+	src->ctx = p;
+}
+
+void
+ens_paired_free(ens_paired *p)
+{
+	size_t k;
+
+	if (!p)
+		return;
+	for (k = 0; p->names && k < p->n; k++)
+		free(p->names[k]);
+	free(p->names);
+	free(p->both);
+	kv_free(&p->meta);
+	free(p);
+}

@@ -70,4 +70,23 @@ size_t ens_runs_reopens(const ens_runs *rs);
 
 void ens_runs_free(ens_runs *rs);
 
+/* ---- paired differences (common random numbers) ----------------------
+ * Two sets of runs of one design each, run k of the one paired with run
+ * k of the other (the same road noise, seed and index): the ensemble of
+ * the differences A_k - B_k, channel by channel at each step, answers
+ * whether the designs differ run by run.  in holds the 2n runs, A_0 ..
+ * A_{n-1} then B_0 .. B_{n-1}. */
+typedef struct ens_paired ens_paired;
+
+/* The pairs of in (which must outlive them) as an ensemble of n runs,
+ * named "A_k - B_k", with in's metadata and a `paired` entry saying what
+ * was subtracted (the same for any n, so that states of shards merge).  *out is freed with ens_paired_free.  RQ_EARG if in
+ * has an odd number of runs, RQ_ENOMEM. */
+int ens_paired_open(ens_paired **out, const ens_src *in, rq_err *e);
+
+/* The differences as an ens_src (valid while p lives). */
+void ens_paired_src(ens_paired *p, ens_src *src);
+
+void ens_paired_free(ens_paired *p);
+
 #endif

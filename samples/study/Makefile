@@ -239,14 +239,10 @@ endif
 shard-task: $$(if $$(ID),$$(word $$(ID),$$(SHARDS)))
 
 ## ---- SE against OU run by run (common random numbers) ---------------------------
-# runs/diff/I.csv: the SE run I minus the OU run I, channel by channel
-$(OUT)/runs/diff/%.csv: $(STUDY)/paired.awk $(OUT)/runs/se/%.csv $(OUT)/runs/ou/%.csv | $(TMP)
-	@mkdir -p $(@D)
-	awk -F, -f $(STUDY)/paired.awk $(OUT)/runs/se/$*.csv $(OUT)/runs/ou/$*.csv > $(TMP)/diff-$*.csv
-	mv $(TMP)/diff-$*.csv $@
-
-$(OUT)/stats-diff.csv: $(addprefix $(OUT)/runs/diff/,$(addsuffix .csv,$(IDX))) | $(TMP)
-	cd $(OUT) && ens-stats -c '$(LOAD),$(ACCEL)' -o $(TMP)/$(@F) $(patsubst $(OUT)/%,%,$^)
+# stats-diff.csv: the bands of the SE run I minus the OU run I, channel by
+# channel at each step (ens-stats --paired: the SE runs, then the OU runs)
+$(OUT)/stats-diff.csv: $(foreach k,se ou,$(addprefix $(OUT)/runs/$k/,$(addsuffix .csv,$(IDX)))) | $(TMP)
+	cd $(OUT) && ens-stats --paired -c '$(LOAD),$(ACCEL)' -o $(TMP)/$(@F) $(patsubst $(OUT)/%,%,$^)
 	mv $(TMP)/$(@F) $@
 
 ## ---- The model against the scan --------------------------------------------------
@@ -257,10 +253,9 @@ $(OUT)/scan.csv: $(SCAN) | $(TMP)
 
 # krige-K.csv: x,y,scan,mean,sd: the posterior mean and predictive sd of y
 $(OUT)/krige-%.csv: $(STUDY)/krige.awk $(OUT)/model-%.grf $(OUT)/scan.csv $(MEAS) | $(TMP)
-	grf-sample -m $(OUT)/model-$*.grf -R $(HOLD_R) -I $(GRID_I) --mean | road-to-rgr -f xyz -o $(TMP)/$*.mean
-	grf-sample -m $(OUT)/model-$*.grf -R $(HOLD_R) -I $(GRID_I) --std --with-noise | road-to-rgr -f xyz -o $(TMP)/$*.sd
-	awk -F, -f $(STUDY)/krige.awk $(MEAS) $(TMP)/$*.mean $(TMP)/$*.sd $(OUT)/scan.csv > $(TMP)/$(@F)
-	mv $(TMP)/$(@F) $@; rm -f $(TMP)/$*.mean $(TMP)/$*.sd
+	grf-sample -m $(OUT)/model-$*.grf -R $(HOLD_R) -I $(GRID_I) --mean --std --with-noise | road-to-rgr -f xyz -o $(TMP)/$*.post
+	awk -F, -f $(STUDY)/krige.awk $(MEAS) $(TMP)/$*.post $(OUT)/scan.csv > $(TMP)/$(@F)
+	mv $(TMP)/$(@F) $@; rm -f $(TMP)/$*.post
 
 # tracks/K/I.csv: road I of kernel K along the wheel tracks (the PSD's profiles)
 $(OUT)/tracks/%.csv: $(OUT)/model-$$(*D).grf | $(TMP)

@@ -43,6 +43,34 @@ else
 	skip "numpy/scipy not installed (/usr/bin/python3): the peer comparisons"
 fi
 
+# --- paired differences (--paired): A_k - B_k ------------------------------------
+mkdir s
+check "mkruns: a second ensemble B, 24 runs (another seed)" $MK s 24 400 20 0.001 4
+if [ $have_py = 1 ]; then
+	$E --paired -q 0.025,0.5,0.975 "$@" s/*.csv > pb.csv
+	$PY "$PEER" paired-bands pb.csv 0.95 0.025,0.5,0.975 0 "$@" s/*.csv
+	$E --paired -c 'fl_lca*,cg_az' --per-run ppr.csv --summary psm.csv \
+	    --rainflow m=5,neq=1e6 --iso2631 cg_az "$@" s/*.csv > /dev/null
+	$PY "$PEER" paired-metrics ppr.csv psm.csv 0.95 5 1e6 cg_az=wk "$@" s/*.csv
+fi
+awk -F, 'FNR == 1 { f++; r = 0 } /^#/ { next } { r++ } f == 1 { a[r] = $0; next }
+    { split(a[r], v, ","); if (r == 1) { print; next }
+      l = $1; for (i = 2; i <= NF; i++) l = l "," sprintf("%.17g", v[i] - $i); print l }' \
+    r/run-003.csv s/run-003.csv > d3.csv
+$E --paired -c 'fl_lca_front_fz,cg_az' --per-run pp1.csv r/run-003.csv s/run-003.csv > /dev/null
+$E -c 'fl_lca_front_fz,cg_az' --per-run pp2.csv d3.csv > /dev/null
+check "--paired of one pair: the per-run metrics of the difference awk computed" \
+    sh -c "grep -v '^#' pp1.csv | cut -d, -f3- > a.txt; grep -v '^#' pp2.csv | cut -d, -f3- > b.txt; cmp -s a.txt b.txt"
+check "--paired: the runs named 'A - B', the pairing in the metadata" sh -c \
+    "grep -q ',r/run-003.csv - s/run-003.csv,' pp1.csv && grep -q '^# run.paired = A_k - B_k: run k of the first half' pp1.csv"
+$E --state pa.state --paired r/run-00[0-7].csv s/run-00[0-7].csv
+$E --state pb.state --paired r/run-00[89].csv r/run-01*.csv r/run-02*.csv s/run-00[89].csv s/run-01*.csv s/run-02*.csv
+$E --merge pa.state pb.state > pm.csv
+$E --paired "$@" s/*.csv > pd.csv
+check "--paired --state of two shards, merged: the bytes of one --paired" cmp -s pm.csv pd.csv
+expect 2 '--paired: 3 runs are not two sets' "--paired: an odd number of runs" $E --paired r/run-00[0-2].csv
+expect 2 '--paired pairs run files' "--paired with --merge" $E --paired --merge pa.state pb.state
+
 # --- merging: three batches, byte for byte --------------------------------------
 opts="--envelope --per-run P.csv --summary S.csv --rainflow m=4,neq=2e6,gate=5 --iso2631 cg_az --threshold fl_spring_f_del=80"
 $E $(echo "$opts" | sed 's/P.csv/p1.csv/; s/S.csv/s1.csv/') -o single.csv "$@"

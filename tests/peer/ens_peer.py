@@ -7,6 +7,9 @@ them).
   ens_peer.py metrics PERRUN.csv SUMMARY.csv LEVEL M NEQ ISO RUN.csv...
       ISO: comma list of channel=wk|wd ('-' for none); the other
       channels are rainflow-counted with slope M, N_eq = NEQ.
+  ens_peer.py paired-bands ... / paired-metrics ...: the same checks of
+      ens-stats --paired, the RUN.csv being A_0.. then B_0..: the
+      ensemble is of the differences A_k - B_k (numpy's).
 
 Tolerance: 1e-12 relative to the magnitude of the data compared (at a
 time step: the largest |value| across the runs), as the issue asks; the
@@ -27,6 +30,7 @@ from scipy import signal, stats
 RTOL = 1e-12
 ISO_RTOL = 1e-10
 failed = False
+PAIRED = False      # the runs are A_0.., B_0..: the ensemble of A_k - B_k
 
 
 def ok(cond, what):
@@ -76,7 +80,20 @@ def load_runs(paths):
         idx = [h.index(c) for c in header]
         arr.append(d[:, idx])
     x = np.stack(arr)                   # runs x steps x (1 + channels)
+    if PAIRED:
+        n = len(paths) // 2
+        ok(len(paths) == 2 * n and np.array_equal(x[:n, :, 0], x[n:, :, 0]),
+           "paired: %d runs of A and of B on one time grid" % n)
+        x = np.concatenate([x[:n, :, :1], x[:n, :, 1:] - x[n:, :, 1:]], axis=2)
     return header[1:], x[0, :, 0], x[:, :, 1:]
+
+
+def run_names(runs):
+    """the run names ens-stats writes: the files, or "A - B" when paired"""
+    if not PAIRED:
+        return list(runs)
+    n = len(runs) // 2
+    return ["%s - %s" % (a, b) for a, b in zip(runs[:n], runs[n:])]
 
 
 def close(a, b, scale, tol=RTOL):
@@ -224,7 +241,7 @@ def check_metrics(per_run, summary, level, m, neq, iso, runs, qs=(0.025, 0.5, 0.
     _, h, rows = read_csv(per_run)
     got = numeric(rows, 2)
     col = {name: i for i, name in enumerate(h[2:])}
-    ok(got.shape[0] == n and [r[1] for r in rows] == runs,
+    ok(got.shape[0] == n and [r[1] for r in rows] == run_names(runs),
        "per-run table: one row per run, file names in order")
     isoc = dict(s.split("=") for s in iso.split(",")) if iso != "-" else {}
     ref = {}
@@ -290,6 +307,10 @@ def check_metrics(per_run, summary, level, m, neq, iso, runs, qs=(0.025, 0.5, 0.
 
 
 def main():
+    global PAIRED
+    if sys.argv[1].startswith("paired-"):
+        PAIRED = True
+        sys.argv[1] = sys.argv[1][len("paired-"):]
     if sys.argv[1] == "bands":
         path, level, qs, env = sys.argv[2], float(sys.argv[3]), \
             [float(q) for q in sys.argv[4].split(",")], sys.argv[5] == "1"
