@@ -129,6 +129,7 @@ SHARDS   = $(foreach k,$(KERNELS),$(addprefix $(OUT)/shards/$k/,$(addsuffix .sta
 MODELS   = $(addprefix $(OUT)/model-,$(addsuffix .grf,$(KERNELS)))
 STATS    = $(addprefix $(OUT)/stats-,$(addsuffix .csv,$(KERNELS)))
 DAMAGE   = $(addprefix $(OUT)/damage-,$(addsuffix .csv,$(KERNELS)))
+SUMMARY  = $(addprefix $(OUT)/summary-,$(addsuffix .csv,$(KERNELS)))
 PAIRED   = $(if $(and $(filter se,$(KERNELS)),$(filter ou,$(KERNELS))),yes)
 # figures: the paper's 5-12, then the kernel of the data (13), the paired
 # SE-OU difference (14), the damage-equivalent loads (15), the model
@@ -165,7 +166,7 @@ all:
 
 report: $(OUT)/report.html
 figures: $(addprefix $(OUT)/,$(addsuffix .png,$(FIGS)))
-stats: $(STATS) $(DAMAGE)
+stats: $(STATS) $(DAMAGE) $(SUMMARY)
 runs: $(RUNFILES)
 models: $(MODELS)
 # (named here, so that make keeps them as the study's files, not intermediates)
@@ -211,26 +212,27 @@ $(OUT)/shards/%.state: $$(call shard_runs,$$(*D),$$(*F)) | $(TMP)
 	mv $(TMP)/$(*D)-$(*F).state $@
 
 ifeq ($(SCHEDULER),local)
-$(OUT)/stats-%.csv $(OUT)/damage-%.csv: $$(addprefix $(OUT)/shards/$$*/,$$(addsuffix .state,$(SIDX))) | $(TMP)
-	$(REDUCE) --per-run $(TMP)/damage-$*.csv -o $(TMP)/stats-$*.csv $^
-	mv $(TMP)/damage-$*.csv $(OUT)/damage-$*.csv; mv $(TMP)/stats-$*.csv $(OUT)/stats-$*.csv
+$(OUT)/stats-%.csv $(OUT)/damage-%.csv $(OUT)/summary-%.csv: $$(addprefix $(OUT)/shards/$$*/,$$(addsuffix .state,$(SIDX))) | $(TMP)
+	$(REDUCE) --per-run $(TMP)/damage-$*.csv --summary $(TMP)/summary-$*.csv -o $(TMP)/stats-$*.csv $^
+	mv $(TMP)/damage-$*.csv $(OUT)/damage-$*.csv; mv $(TMP)/summary-$*.csv $(OUT)/summary-$*.csv
+	mv $(TMP)/stats-$*.csv $(OUT)/stats-$*.csv
 else ifeq ($(SCHEDULER),parallel)
 # GNU parallel runs the runs (a job per run, resumable from its joblog),
 # then make merges the shards.
-$(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
+$(STATS) $(DAMAGE) $(SUMMARY) &: $(MODELS) | $(TMP)
 	+parallel --joblog $(LOG)/parallel.joblog --resume -j $(JOBS) \
 	    $(MAKE) --no-print-directory -s -f $(SELF) SCHEDULER=local {} ::: $(RUNFILES)
-	+$(MAKE) --no-print-directory -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)
+	+$(MAKE) --no-print-directory -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE) $(SUMMARY)
 else ifeq ($(SCHEDULER),slurm)
 # A job array, task J making shard J (its runs one after another), then a
 # job merging the shards once every task succeeded; sbatch --wait returns
 # when it is done.  (MAKE_COMMAND, not MAKE: make -n must not submit.)
-$(STATS) $(DAMAGE) &: $(MODELS) | $(TMP)
+$(STATS) $(DAMAGE) $(SUMMARY) &: $(MODELS) | $(TMP)
 	@mkdir -p $(LOG)/slurm
 	j=$$(sbatch --parsable $(SBATCH) -J roaduq-study --array=1-$(words $(SHARDS)) \
 	    -o $(LOG)/slurm/task-%a.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local shard-task ID=$$SLURM_ARRAY_TASK_ID') && \
 	sbatch --parsable --wait $(SBATCH) -J roaduq-merge --dependency=afterok:$$j --kill-on-invalid-dep=yes \
-	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE)'
+	    -o $(LOG)/slurm/merge.out --wrap '$(MAKE_COMMAND) -f $(SELF) SCHEDULER=local $(STATS) $(DAMAGE) $(SUMMARY)'
 else
 $(error SCHEDULER = $(SCHEDULER): local, parallel or slurm)
 endif
@@ -284,7 +286,7 @@ $(OUT)/surface-%.csv: $(OUT)/model-$(FIG5K).grf | $(TMP)
 
 ## ---- Tables ---------------------------------------------------------------------
 # numbers.csv: every number of the report (name,value,unit) from the tables above
-$(OUT)/numbers.csv: $(STUDY)/numbers.sh $(MODELS) $(STATS) $(DAMAGE) $(if $(PAIRED),$(OUT)/stats-diff.csv) \
+$(OUT)/numbers.csv: $(STUDY)/numbers.sh $(MODELS) $(STATS) $(DAMAGE) $(SUMMARY) $(if $(PAIRED),$(OUT)/stats-diff.csv) \
     $(if $(SCAN),$(addprefix $(OUT)/krige-,$(addsuffix .csv,$(KERNELS)))) | $(TMP)
 	sh $(STUDY)/numbers.sh $(OUT) '$(LOAD)' '$(ACCEL)' '$(KERNELS)' > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@
@@ -352,7 +354,7 @@ $(OUT)/report.html: $(STUDY)/report.sh $(OUT)/numbers.csv $(addprefix $(OUT)/,$(
 	env RUNS='$(RUNS)' SEED='$(SEED)' KERNELS='$(KERNELS)' FIGS='$(FIGS)' LOAD='$(LOAD)' ACCEL='$(ACCEL)' \
 	    MEAS='$(MEAS)' GRID='-R $(GRID_R) -I $(GRID_I)' CMD_FIT='$(call FIT,K) -o model-K.grf $(MEAS)$(if $(filter best,$(KERNELS)),; best: $(call FIT,all) --table rank.csv -o model-best.grf $(MEAS))' \
 	    CMD_RUN='$(call SAMPLE,K,I) | $(DRIVE) -o runs/K/I.csv' \
-	    CMD_REDUCE='ens-stats --state shards/K/J.state runs/K/...; $(REDUCE) --per-run damage-K.csv -o stats-K.csv shards/K/*.state' \
+	    CMD_REDUCE='ens-stats --state shards/K/J.state runs/K/...; $(REDUCE) --per-run damage-K.csv --summary summary-K.csv -o stats-K.csv shards/K/*.state' \
 	    sh $(STUDY)/report.sh $(OUT) > $(TMP)/$(@F)
 	mv $(TMP)/$(@F) $@
 

@@ -18,6 +18,14 @@ colmean() {
 	    { s += '"$2"'; n++ }
 	    END { printf "%s,%.6g,%s\n", name, s / n, unit }' "$1"
 }
+# summ FILE METRIC COLUMN NAME UNIT: a column of a metric's row of an
+# ens-stats summary table
+summ() {
+	awk -F, -v m="$2" -v col="$3" -v name="$4" -v unit="$5" '/^#/ { next }
+	    !h { for (i = 1; i <= NF; i++) c[$i] = i; h = 1; next }
+	    $1 == m { printf "%s,%.6g,%s\n", name, $c[col], unit; found = 1 }
+	    END { if (!found) { print "numbers.sh: " FILENAME ": no metric " m > "/dev/stderr"; exit 1 } }' "$1"
+}
 unit_of() { case $1 in *_az|*_ay|*_ax) echo m/s^2 ;; *) echo N ;; esac; }
 for k in $kernels; do
 	m=$out/model-$k.grf
@@ -39,36 +47,32 @@ for k in $kernels; do
 		colmean "$out/stats-$k.csv" "\$c[\"${ch}_ci_mean_hi\"] - \$c[\"${ch}_ci_mean_lo\"]" "$k.$ch.width_ci" "$u"
 		colmean "$out/stats-$k.csv" "\$c[\"${ch}_pi_hi\"] - \$c[\"${ch}_pi_lo\"]" "$k.$ch.width_pi" "$u"
 	done
-	awk -F, -v k="$k" -v del="${load}_del" -v wrms="${accel}_wrms" '
-	    # the quantile of type 7 (Hyndman & Fan), as ens-stats
-	    function q(p,  h, i) { h = (n - 1) * p; i = int(h)
-		return i + 1 < n ? v[i + 1] + (h - i) * (v[i + 2] - v[i + 1]) : v[n] }
-	    /^#/ { next }
-	    !h { for (i = 1; i <= NF; i++) c[$i] = i; h = 1; next }
-	    { d = $c[del]; s += d; n++; v[n] = d; w += $c[wrms] }
-	    END {
-		for (i = 2; i <= n; i++) { x = v[i]; for (j = i - 1; j >= 1 && v[j] > x; j--) v[j + 1] = v[j]; v[j + 1] = x }
-		printf "%s.del_mean,%.6g,N\n%s.del_p2_5,%.6g,N\n%s.del_p97_5,%.6g,N\n", k, s / n, k, q(0.025), k, q(0.975)
-		printf "%s.wrms_mean,%.6g,m/s^2\n", k, w / n
-	    }' "$out/damage-$k.csv"
+	# the damage-equivalent load and the weighted RMS across the runs
+	# (ens-stats --summary: the distribution of each per-run metric)
+	summ "$out/summary-$k.csv" "${load}_del" mean "$k.del_mean" N
+	summ "$out/summary-$k.csv" "${load}_del" p2_5 "$k.del_p2_5" N
+	summ "$out/summary-$k.csv" "${load}_del" p97_5 "$k.del_p97_5" N
+	summ "$out/summary-$k.csv" "${accel}_wrms" mean "$k.wrms_mean" m/s^2
 	if [ -f "$out/krige-$k.csv" ]; then
 		awk -F, -v k="$k" 'NR > 1 && $6 == 1 { e = $3 - $4; s += e * e; n++; if (e < 0) e = -e; if (e <= 1.959963984540054 * $5) in95++ }
 		    END { printf "%s.heldout_rmse,%.6g,m\n%s.heldout_coverage95,%.4f,\n%s.heldout_n,%d,\n", k, sqrt(s / n), k, in95 / n, k, n }' "$out/krige-$k.csv"
 	fi
 done
 # The paired difference SE - OU of the damage-equivalent load, run by run
-# (the same road noise): mean, its Student t interval (t by the
-# Cornish-Fisher expansion in 1/nu, Abramowitz & Stegun 26.7.5), and how
-# many runs load more on SE.
+# (the same road noise): mean, its Student t interval (t the quantile
+# ens-stats used for the SE summary, whose n - 1 degrees of freedom are
+# the pairs'), and how many runs load more on SE.
 if [ -f "$out/stats-diff.csv" ]; then
-	awk -F, -v del="${load}_del" 'FNR == 1 { f++; h = 0 }
+	t=$(sed -n 's/^# t_quantile = //p' "$out/summary-se.csv")
+	nt=$(sed -n 's/^# runs = //p' "$out/summary-se.csv")
+	awk -F, -v del="${load}_del" -v t="$t" -v nt="$nt" 'FNR == 1 { f++; h = 0 }
 	    /^#/ { next }
 	    !h { for (i = 1; i <= NF; i++) c[$i] = i; h = 1; next }
 	    f == 1 { a[$1] = $c[del]; next }
 	    f == 2 { d = a[$1] - $c[del]; s += d; ss += d * d; n++; if (d > 0) up++ }
 	    END {
-		m = s / n; sd = sqrt((ss - n * m * m) / (n - 1)); nu = n - 1; z = 1.959963984540054
-		t = z + (z^3 + z) / (4 * nu) + (5 * z^5 + 16 * z^3 + 3 * z) / (96 * nu^2) + (3 * z^7 + 19 * z^5 + 17 * z^3 - 15 * z) / (384 * nu^3)
+		if (n != nt) { print "numbers.sh: " n " pairs, but the SE summary has " nt " runs" > "/dev/stderr"; exit 1 }
+		m = s / n; sd = sqrt((ss - n * m * m) / (n - 1))
 		printf "diff.del_mean,%.6g,N\ndiff.del_sd,%.6g,N\n", m, sd
 		printf "diff.del_ci_lo,%.6g,N\ndiff.del_ci_hi,%.6g,N\ndiff.del_se_higher,%d,\ndiff.n,%d,\n", m - t * sd / sqrt(n), m + t * sd / sqrt(n), up, n
 	    }' "$out/damage-se.csv" "$out/damage-ou.csv"

@@ -6,6 +6,7 @@
 # (cycles/m) and the one-sided PSD G(n) = 2 dx |sum_j w_j z_j
 # exp(-2 pi i j k / N)|^2 / sum_j w_j^2 (m^3), averaged over the profiles
 # (a direct DFT: N is a few hundred; Welch 1967 for the normalisation,
+# scipy.signal.periodogram its peer in tests/cli/study.sh,
 # ISO 8608:2016 for the one-sided displacement PSD).
 FNR == 1 { f++ }
 /^#/ || $1 == "x" { next }

@@ -69,7 +69,7 @@ fig fig5 "Two posterior roads of the $(kn "$(echo "$KERNELS" | cut -d' ' -f1)") 
 fig fig6 "Individual histories (the first ten runs) of the LCA bushing vertical load $LOAD, one per posterior road of the $(kn "$(echo "$KERNELS" | cut -d' ' -f1)") model (N)."
 for k in se ou best; do
 	case $k in se) a=fig7 b=fig8 c=fig9 ;; ou) a=fig10 b=fig11 c=fig12 ;; best) a=fig13 b= c= ;; esac
-	fig "$a" "$LOAD, $(kn $k) kernel: mean and bands over <a href=\"stats-$k.csv\">stats-$k.csv</a>. $(bands $k "$LOAD") Rainflow damage-equivalent load range (<a href=\"damage-$k.csv\">damage-$k.csv</a>): mean $(num "$k.del_mean") N, 2.5-97.5 percentiles across the runs $(num "$k.del_p2_5") .. $(num "$k.del_p97_5") N."
+	fig "$a" "$LOAD, $(kn $k) kernel: mean and bands over <a href=\"stats-$k.csv\">stats-$k.csv</a>. $(bands $k "$LOAD") Rainflow damage-equivalent load range (per run <a href=\"damage-$k.csv\">damage-$k.csv</a>, across the runs <a href=\"summary-$k.csv\">summary-$k.csv</a>): mean $(num "$k.del_mean") N, 2.5-97.5 percentiles across the runs $(num "$k.del_p2_5") .. $(num "$k.del_p97_5") N."
 	[ -n "$b" ] && fig "$b" "The same as Fig. ${a#fig}, zoomed on the last part of the run."
 	[ -n "$c" ] && fig "$c" "CG vertical acceleration $ACCEL, $(kn $k) kernel: mean and bands. $(bands $k "$ACCEL") ISO 2631-1 Wk-weighted r.m.s. acceleration, mean over the runs: $(num "$k.wrms_mean") m/s<sup>2</sup>."
 done

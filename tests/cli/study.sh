@@ -15,6 +15,34 @@ mk() { # OUT-relative make of the small study; extra VAR=VALUE arguments
 	    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist "$@"
 }
 
+# 0. the PSD of the wheel tracks (samples/study/psd.awk) against scipy's
+# periodogram (symmetric Hann window, linear detrend, one-sided density;
+# scipy does not double the Nyquist bin, so it is left out): two profiles
+# of 300 points, a trend, a sine and noise; psd.awk prints 6 digits
+awk 'BEGIN { srand(7); dx = 0.0254; print "x,y,z"; for (i = 0; i < 300; i++) for (j = 0; j < 2; j++)
+    printf "%.10g,%.10g,%.10g\n", 730 + i * dx, j ? 0.9144 : -0.9144, 0.001 * i * dx + 0.004 * (rand() - 0.5) + 0.002 * sin(6.2832 * i * dx / 0.7 + j) }' > tracks.csv
+awk -F, -f "$TOP/samples/study/psd.awk" tracks.csv > psd.csv
+if /usr/bin/python3 -c 'import numpy, scipy' 2> /dev/null; then
+	e=$(/usr/bin/python3 -c '
+import numpy as np
+from scipy import signal
+d = np.loadtxt("tracks.csv", delimiter=",", skiprows=1)
+G = []
+for y in (-0.9144, 0.9144):
+    z = d[np.isclose(d[:, 1], y), 2]
+    f, P = signal.periodogram(z, fs=1 / 0.0254, window=signal.windows.hann(len(z), sym=True),
+                              detrend="linear", scaling="density")
+    G.append(P)
+G = np.mean(G, axis=0)
+a = np.loadtxt("psd.csv", delimiter=",", skiprows=1)
+k = np.arange(1, len(z) // 2)
+print("%.2g" % max(np.max(np.abs(a[:len(k), 0] - f[k]) / f[k]), np.max(np.abs(a[:len(k), 1] - G[k]) / G[k])))')
+	check "study: psd.awk = scipy.signal.periodogram (Hann, linear detrend) to 1e-5 ($e)" \
+	    awk -v e="$e" 'BEGIN { exit !(e != "" && e + 0 <= 1e-5) }'
+else
+	skip "study: numpy/scipy absent (/usr/bin/python3): psd.awk against scipy"
+fi
+
 if ! command -v gnuplot > /dev/null; then
 	skip "study: gnuplot absent (Debian gnuplot-nox)"; finish
 fi
