@@ -63,7 +63,7 @@ for k in steps residual_evals jacobian_evals linear_setups newton_iterations \
 done
 check "andrews: the metadata after the rows follows the last row" \
     sh -c "tail -n 1 a-klu.csv | grep -q '^# max_velocity_violation = '"
-check "no wall time in the output (it is the one figure that differs between runs)" \
+check "no wall time in the output (it would differ between identical runs)" \
     sh -c "! grep -q 'wall' a-klu.csv"
 
 # --- pendulum: energy and period ---------------------------------------
