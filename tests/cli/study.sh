@@ -15,6 +15,34 @@ mk() { # OUT-relative make of the small study; extra VAR=VALUE arguments
 	    KERNELS="se ou" RUNS=$runs SHARD=2 DISTANCE=$dist "$@"
 }
 
+# 0. the PSD of the wheel tracks (samples/study/psd.awk) against scipy's
+# periodogram (symmetric Hann window, linear detrend, one-sided density;
+# scipy does not double the Nyquist bin, so it is left out): two profiles
+# of 300 points, a trend, a sine and noise; psd.awk prints 6 digits
+awk 'BEGIN { srand(7); dx = 0.0254; print "x,y,z"; for (i = 0; i < 300; i++) for (j = 0; j < 2; j++)
+    printf "%.10g,%.10g,%.10g\n", 730 + i * dx, j ? 0.9144 : -0.9144, 0.001 * i * dx + 0.004 * (rand() - 0.5) + 0.002 * sin(6.2832 * i * dx / 0.7 + j) }' > tracks.csv
+awk -F, -f "$TOP/samples/study/psd.awk" tracks.csv > psd.csv
+if /usr/bin/python3 -c 'import numpy, scipy' 2> /dev/null; then
+	e=$(/usr/bin/python3 -c '
+import numpy as np
+from scipy import signal
+d = np.loadtxt("tracks.csv", delimiter=",", skiprows=1)
+G = []
+for y in (-0.9144, 0.9144):
+    z = d[np.isclose(d[:, 1], y), 2]
+    f, P = signal.periodogram(z, fs=1 / 0.0254, window=signal.windows.hann(len(z), sym=True),
+                              detrend="linear", scaling="density")
+    G.append(P)
+G = np.mean(G, axis=0)
+a = np.loadtxt("psd.csv", delimiter=",", skiprows=1)
+k = np.arange(1, len(z) // 2)
+print("%.2g" % max(np.max(np.abs(a[:len(k), 0] - f[k]) / f[k]), np.max(np.abs(a[:len(k), 1] - G[k]) / G[k])))')
+	check "study: psd.awk = scipy.signal.periodogram (Hann, linear detrend) to 1e-5 ($e)" \
+	    awk -v e="$e" 'BEGIN { exit !(e != "" && e + 0 <= 1e-5) }'
+else
+	skip "study: numpy/scipy absent (/usr/bin/python3): psd.awk against scipy"
+fi
+
 if ! command -v gnuplot > /dev/null; then
 	skip "study: gnuplot absent (Debian gnuplot-nox)"; finish
 fi
@@ -53,6 +81,15 @@ awk -F, -v n=$runs '$1 == "se.ell_x" { e = $2 } $1 == "se.del_mean" { d = $2 } $
     END { exit !(!bad && e > 0.05 && e < 2 && d > 10 && d < 1e5 && c > 0.5 && c <= 1 && p == n && lo < hi) }' $o/numbers.csv &&
     ok "study: numbers.csv holds a fitted length-scale, damage-equivalent loads, a coverage, the paired difference of $runs runs, no NaN" ||
     notok "study: numbers.csv: $(head -c 400 $o/numbers.csv)"
+# the paired differences (ens-stats --paired): their mean is the SE mean
+# minus the OU mean, step by step (to rounding)
+awk -F, -v c=fl_lca_front_fz_mean 'FNR == 1 { f++; h = 0; r = 0 } /^#/ { next }
+    !h { for (i = 1; i <= NF; i++) if ($i == c) k[f] = i; h = 1; next }
+    { v[f, ++r] = $k[f]; if (f == 3) { n++; d = v[1, r] - v[2, r] - $k[f]; s = v[1, r] < 0 ? -v[1, r] : v[1, r]
+      if (d < 0) d = -d; if (d > 1e-9 * (s + 1)) bad++ } }
+    END { exit !(n > 20 && !bad) }' $o/stats-se.csv $o/stats-ou.csv $o/stats-diff.csv &&
+    ok "study: stats-diff's mean load = stats-se's - stats-ou's at every step (to 1e-9)" ||
+    notok "study: stats-diff's mean is not the difference of the means"
 mv out ref
 
 # 2. JOBS=2: the same bytes
