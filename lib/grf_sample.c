@@ -104,7 +104,7 @@ struct grf_sampler {
 	int dim;              /* 1: a profile (field of x alone) */
 	size_t nf;            /* field nodes: nx ny, or nx for a profile */
 	grf_method method;
-	char reason[320];
+	char reason[512];
 	double mem;
 	/* conditioning data (none when prior or the model has none) */
 	size_t n;
