@@ -35,6 +35,15 @@
  * and 2% more work on the vehicle. */
 #define MBD_NEWTON_COEF 0.1
 
+/* A new Jacobian when cj = alpha_0 / h has changed by more than this
+ * fraction since the last one (IDASetDeltaCjLSetup; IDA's default
+ * 0.25).  A stale cj only slows Newton's contraction, and the turned
+ * Jacobian (below) keeps the rest of the matrix fresh: on the vehicle
+ * over the Belgian block 102 -> 44 set-ups for 23 % more residuals and
+ * solves, 6 % fewer instructions in all (0.3: 61 set-ups, 0.5: 35 and
+ * more Newton failures; BENCHMARKS.md). */
+#define MBD_DCJ_LSETUP 0.4
+
 /* KLU's ordering code for AMD (sunlinsol_klu.h: 0 AMD, 1 COLAMD, 2 natural) */
 #define MBD_KLU_AMD 0
 
@@ -414,6 +423,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	CHECK(IDASetNonlinConvCoef(sim->ida, MBD_NEWTON_COEF),
 	    "IDASetNonlinConvCoef");
 	CHECK(IDASetMaxOrd(sim->ida, o->max_order), "IDASetMaxOrd");
+	CHECK(IDASetDeltaCjLSetup(sim->ida, MBD_DCJ_LSETUP),
+	    "IDASetDeltaCjLSetup");
 	CHECK(IDASetStopTime(sim->ida, o->t_end), "IDASetStopTime");
 	if (o->h_max > 0)
 		CHECK(IDASetMaxStep(sim->ida, o->h_max), "IDASetMaxStep");
