@@ -397,7 +397,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 	v->settle_atol = 1e-5;
 	v->rtol = 1e-4;
 	v->atol = 1e-6;
-	v->vatol_scale = 10;
+	v->vatol_scale = 100;
 	v->dt_out = 1e-3;
 	v->max_order = 5;
 	all_params(t, v);
