@@ -477,5 +477,12 @@ void mbd_quat_mul(double *o, const double *p, const double *q);
 void mbd_quat_rotate(double *p, const double *dpi);
 /* Rotation vector (axis * angle, |angle| <= pi) of a rotation matrix. */
 void mbd_rot_log(double *th, const double *R);
+/* Whether the symmetric 3 x 3 J (row-major) is the inertia tensor about
+ * the centre of mass of some mass distribution: its principal moments
+ * I1 <= I2 <= I3 are positive and I3 <= I1 + I2 (the triangle
+ * inequality; equality is a plane lamina), to MBD_INERTIA_SLACK of the
+ * trace.  0 if so, else -1 with the principal moments in ev (ascending;
+ * ev may be NULL). */
+int mbd_inertia_check(const double *J, double *ev);
 
 #endif

@@ -7,6 +7,7 @@
 #include "mbd_int.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 void
 mbd_A_to_quat(double *p, const double *A)
@@ -102,6 +103,60 @@ mbd_rot_log(double *th, const double *R)
 		return;
 	}
 	v3_scale(th, ang / vn, p + 1);
+}
+
+/* Inertias are written to 4-6 significant digits: a plate (I3 = I1 + I2
+ * exactly) rounded to 5 digits can miss the triangle inequality by 1e-5
+ * of its trace. */
+#define MBD_INERTIA_SLACK 1e-5
+
+/* The eigenvalues of the symmetric 3 x 3 A, ascending, by the
+ * trigonometric solution of the characteristic cubic (Smith, "Eigenvalues
+ * of a symmetric 3 x 3 matrix", CACM 4(4), 1961). */
+static void
+sym3_eig(const double *A, double *ev)
+{
+	double p1 = A[1] * A[1] + A[2] * A[2] + A[5] * A[5];
+	double q = (A[0] + A[4] + A[8]) / 3, p2, p, B[9], r, phi, t;
+	int i, j;
+
+	p2 = (A[0] - q) * (A[0] - q) + (A[4] - q) * (A[4] - q) +
+	    (A[8] - q) * (A[8] - q) + 2 * p1;
+	p = sqrt(p2 / 6);
+	if (!(p > 0)) {
+		ev[0] = ev[1] = ev[2] = q;
+		return;
+	}
+	for (i = 0; i < 9; i++)
+		B[i] = (A[i] - (i % 4 == 0 ? q : 0)) / p;
+	r = (B[0] * (B[4] * B[8] - B[5] * B[7]) -
+	    B[1] * (B[3] * B[8] - B[5] * B[6]) +
+	    B[2] * (B[3] * B[7] - B[4] * B[6])) / 2;
+	phi = r <= -1 ? MBD_PI / 3 : r >= 1 ? 0 : acos(r) / 3;
+	ev[2] = q + 2 * p * cos(phi);
+	ev[0] = q + 2 * p * cos(phi + 2 * MBD_PI / 3);
+	ev[1] = 3 * q - ev[0] - ev[2];
+	for (i = 0; i < 2; i++)     /* round-off can swap neighbours */
+		for (j = 0; j < 2 - i; j++)
+			if (ev[j] > ev[j + 1]) {
+				t = ev[j];
+				ev[j] = ev[j + 1];
+				ev[j + 1] = t;
+			}
+}
+
+int
+mbd_inertia_check(const double *J, double *ev)
+{
+	double e[3], tr;
+
+	sym3_eig(J, e);
+	if (ev)
+		memcpy(ev, e, sizeof e);
+	tr = e[0] + e[1] + e[2];
+	if (!(e[0] > 0) || !(e[2] <= e[0] + e[1] + MBD_INERTIA_SLACK * tr))
+		return -1;
+	return 0;
 }
 
 /* ---- curves -------------------------------------------------------------- */

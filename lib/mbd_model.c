@@ -831,7 +831,7 @@ place_body(build *B, int b, int depth)
 	if (got == 3)
 		inertia[3] = inertia[4] = inertia[5] = 0;
 	{
-		double *J = sy->body[b].J, d1, d2, d3;
+		double *J = sy->body[b].J, d1, d2, d3, ev[3];
 		J[0] = inertia[0]; J[4] = inertia[1]; J[8] = inertia[2];
 		J[1] = J[3] = inertia[3];
 		J[2] = J[6] = inertia[4];
@@ -845,6 +845,12 @@ place_body(build *B, int b, int depth)
 		if (!(d1 > 0 && d2 > 0 && d3 > 0))
 			return err_key(B, s, en, "the inertia tensor must be "
 			    "positive definite");
+		if (mbd_inertia_check(J, ev) != 0)
+			return err_key(B, s, en, "no mass distribution has "
+			    "this inertia: its principal moments %.6g %.6g %.6g "
+			    "break the triangle inequality (the largest must be "
+			    "at most the sum of the other two)", ev[0], ev[1],
+			    ev[2]);
 	}
 	if ((rc = get_vec(B, s, "cm", B->cm[b], 3, 0)) != RQ_OK)
 		return rc;

@@ -315,10 +315,35 @@ axle_defaults(vh_axle *a)
 	tire_params_default(&a->tire);
 }
 
+/* RQ_EDATA unless J (Ixx Iyy Izz [Ixy Ixz Iyz]) is the inertia of some
+ * mass distribution (mbd_inertia_check). */
+static int
+check_inertia(const double *J, int n, const char *name, const char *key,
+    rq_err *e)
+{
+	double M[9] = { J[0], 0, 0, 0, J[1], 0, 0, 0, J[2] }, ev[3];
+
+	if (n == 6) {
+		M[1] = M[3] = J[3];
+		M[2] = M[6] = J[4];
+		M[5] = M[7] = J[5];
+	}
+	if (mbd_inertia_check(M, ev) == 0)
+		return RQ_OK;
+	if (!(ev[0] > 0))
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': the inertia "
+		    "tensor must be positive definite", name, key);
+	return rq_err_set(e, RQ_EDATA, "%s: key '%s': no mass distribution "
+	    "has this inertia: its principal moments %.6g %.6g %.6g break the "
+	    "triangle inequality (the largest must be at most the sum of the "
+	    "other two)", name, key, ev[0], ev[1], ev[2]);
+}
+
 static int
 check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 {
 	int k, a, i;
+	char key[64];
 
 	for (k = 0; k < t->n; k++)
 		if (t->p[k].req && !t->p[k].set)
@@ -329,6 +354,11 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 		    "positive, got %g", name, v->m_chassis > 0 ?
 		    "steering.rack.mass" : "chassis.mass", v->m_chassis > 0 ?
 		    v->m_rack : v->m_chassis);
+	if ((k = check_inertia(v->J_chassis, 6, name,
+	    "chassis.inertia", e)) != RQ_OK ||
+	    (k = check_inertia(v->J_rack, 3, name, "steering.rack.inertia",
+	    e)) != RQ_OK)
+		return k;
 	for (a = 0; a < 2; a++) {
 		vh_axle *x = &v->ax[a];
 		const char *an = a ? "rear" : "front";
@@ -352,6 +382,22 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 			return rq_err_set(e, RQ_EDATA, "%s: %s: spring or shock "
 			    "parameters out of range (free_length > 0, min_length < "
 			    "max_length, scales > 0, 0 <= shock.round < 1)", name, an);
+		{
+			const char *part[] = { "spindle", "upright", "uca", "lca",
+				"wheel", "belt" };
+			const double *J[] = { x->J_spindle, x->J_upright, x->J_uca,
+				x->J_lca, x->J_wheel, x->J_belt };
+			for (i = 0; i < 6; i++) {
+				/* the wheel is one body with the spindle: it may add
+				 * no inertia of its own */
+				if (i == 4 && J[i][0] == 0 && J[i][1] == 0 &&
+				    J[i][2] == 0)
+					continue;
+				snprintf(key, sizeof key, "%s.%s.inertia", an, part[i]);
+				if ((k = check_inertia(J[i], 3, name, key, e)) != RQ_OK)
+					return k;
+			}
+		}
 		if (!(x->bk > 0) || !(x->bc >= 0) || !(x->bkr >= 0) ||
 		    !(x->bcr >= 0))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: bushing parameters "

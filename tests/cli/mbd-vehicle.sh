@@ -334,6 +334,13 @@ expect 1 "--set front.spring.scael" "a bad --set key names the option" \
 expect 1 "front.spring.scale.*number" "a bad --set value" \
     mbd-run -V "$V" --flat -t 0.1 --set front.spring.scale=abc
 expect 1 "tire" "a bad tire key" mbd-run -V "$V" --flat -t 0.1 --set tire.nosuch=1
+# Chrono's LCA moments (0.4 0.4 0.8938: Ixx + Iyy < Izz) are no body's
+expect 1 "key 'front.lca.inertia': no mass distribution has this inertia: its principal moments 0.4 0.4 0.8938 break the triangle inequality" \
+    "an impossible inertia is refused, with its principal moments" \
+    mbd-run -V "$V" --flat -t 0.1 --set "front.lca.inertia=0.4 0.4 0.8938"
+expect 1 "key 'chassis.inertia': no mass distribution" \
+    "an impossible chassis inertia (with products) is refused" \
+    mbd-run -V "$V" --flat -t 0.1 --set "chassis.inertia=1000 3000 3500 0 1500 0"
 expect 2 "-m and -V exclude" "-m and -V together" \
     mbd-run -V "$V" -m "$TOP/samples/mechanisms/pendulum.ini"
 expect 2 "exclude" "-r and --flat together" mbd-run -V "$V" -r sym.rgrd --flat

@@ -84,6 +84,15 @@ test_errors(void)
 	    "negative mass");
 	bad("[body b]\nmass = 1\ninertia = 1 1 -1\n", "positive definite",
 	    "inertia not positive definite");
+	bad("[body b]\nmass = 1\ninertia = 0.03 0.03 0.06276\n",
+	    "m.ini:27: [body b] key 'inertia': no mass distribution has this "
+	    "inertia: its principal moments 0.03 0.03 0.06276 break the "
+	    "triangle inequality", "Chrono's UCA inertia (Ixx + Iyy < Izz)");
+	/* principal moments 1, 2, 3.1 turned by the products below: the
+	 * eigenvalues decide, not the diagonal (1.6 2 2.5 meets it) */
+	bad("[body b]\nmass = 1\ninertia = 1.6 2 2.5 0 0.94868329805051377 0\n",
+	    "principal moments 1 2 3.1 break", "a turned tensor that breaks "
+	    "the triangle inequality");
 	bad("[body b]\nmass = 1\ninertia = 1 1\n", "expected Ixx Iyy Izz",
 	    "inertia with 2 numbers");
 	bad("[body b]\nmass = 1\nmass = 2\n", "m.ini:27: key 'mass' repeats "
@@ -447,9 +456,51 @@ test_lsq(void)
 	}
 }
 
+/* mbd_inertia_check against tensors built from known principal moments:
+ * R diag(I1, I2, I3) R^T for a rotation R about (1, 2, 2)/3 by 0.7 rad. */
+static void
+test_inertia(void)
+{
+	static const double mom[][3] = { { 1, 2, 3 }, { 1, 2, 2.9 },
+		{ 0.4469, 0.4469, 0.8938 }, { 1, 2, 3.001 }, { 0.4, 0.4, 0.8938 },
+		{ 0, 1, 1 } };
+	static const int ok[] = { 1, 1, 1, 0, 0, 0 };
+	double u[3] = { 1.0 / 3, 2.0 / 3, 2.0 / 3 }, c = cos(0.7), sn = sin(0.7);
+	double R[9], J[9], ev[3];
+	size_t k;
+	int i, j, m;
+
+	for (i = 0; i < 3; i++)
+		for (j = 0; j < 3; j++)
+			R[3 * i + j] = (i == j ? c : 0) + (1 - c) * u[i] * u[j];
+	R[1] -= sn * u[2]; R[3] += sn * u[2];
+	R[2] += sn * u[1]; R[6] -= sn * u[1];
+	R[5] -= sn * u[0]; R[7] += sn * u[0];
+	for (k = 0; k < sizeof ok / sizeof ok[0]; k++) {
+		double err = 0;
+		for (i = 0; i < 3; i++)
+			for (j = 0; j < 3; j++) {
+				J[3 * i + j] = 0;
+				for (m = 0; m < 3; m++)
+					J[3 * i + j] += R[3 * i + m] * mom[k][m] *
+					    R[3 * j + m];
+			}
+		OK((mbd_inertia_check(J, ev) == 0) == ok[k], "inertia %g %g %g "
+		    "turned: %s", mom[k][0], mom[k][1], mom[k][2], ok[k] ?
+		    "a body" : "refused");
+		for (i = 0; i < 3; i++)
+			err = fmax(err, fabs(ev[i] - mom[k][i]));
+		/* a double root of the characteristic cubic is found to about
+		 * sqrt(eps) of the trace, the check's slack is 1e-5 */
+		OK(err < 1e-7, "inertia %g %g %g turned: principal moments to "
+		    "%.1e", mom[k][0], mom[k][1], mom[k][2], err);
+	}
+}
+
 int
 main(void)
 {
+	test_inertia();
 	test_lsq();
 	test_mutations();
 	test_errors();
