@@ -136,6 +136,13 @@ spring_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
 	mbd_fn_eval(&f->c[0], ld, fc);
 	mbd_fn_eval(&f->act, t, fa);
 	ften = fk[0] + fc[0] + fa[0];
+	if (f->map) {
+		double fm[3];
+		mbd_map_eval(f->map, len, ld, fm);
+		ften += fm[0];
+		fk[1] += fm[1];
+		fc[1] += fm[2];
+	}
 	for (b = 0; b < 12; b++) {
 		D[b] = 0;
 		for (k = 0; k < 3; k++)

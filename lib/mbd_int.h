@@ -59,6 +59,27 @@ double mbd_fn_integral(const mbd_fn *f, double x);
 int mbd_curve_build(mbd_curve *c, rq_err *e);
 void mbd_curve_free(mbd_curve *c);
 
+/* A spring's tension map T(l, l') over its length l and rate l': one row
+ * of tensions at each rate v[k] (increasing), each a monotone cubic
+ * curve over the lengths (mbd_curve, pchip), the rows joined linearly in
+ * the rate with their corners rounded over +-round (see mbd_map_eval). */
+typedef struct mbd_map {
+	int nv;
+	double *v;        /* nv rates, increasing */
+	mbd_curve *row;   /* nv curves over the length, the same knots */
+	double round;     /* m/s, >= 0 */
+} mbd_map;
+
+/* T, dT/dl, dT/dl' at (l, v) into out[3].  C1 in both: the rows are C1
+ * in l (linear beyond the lengths' ends), and between the rows the
+ * piecewise linear interpolant in v (extrapolated beyond the end rows)
+ * has each interior corner v_j replaced on |v - v_j| < r_j by the
+ * parabola that meets both lines tangentially (r_j = round, at most half
+ * of either neighbouring gap). */
+void mbd_map_eval(const mbd_map *m, double l, double v, double out[3]);
+/* Frees m's rows and m (NULL is fine). */
+void mbd_map_free(mbd_map *m);
+
 /* ---- the model ---------------------------------------------------------- */
 
 typedef struct mbd_body {
@@ -118,6 +139,7 @@ typedef struct mbd_force {
 	int follower;         /* FORCE/TORQUE: components in marker i axes */
 	mbd_fn k[6], c[6];    /* elastic and damping laws: SPRING [0]; BUSHING x y z rx ry rz */
 	mbd_fn act;           /* SPRING actuator force f(t) */
+	mbd_map *map;         /* SPRING tension map T(l, l'), or NULL */
 	double len0;          /* SPRING free length */
 	mbd_fn comp[3];       /* FORCE/TORQUE components f(t) */
 } mbd_force;

@@ -397,3 +397,90 @@ mbd_fn_integral(const mbd_fn *f, double x)
 		return 0;
 	}
 }
+
+/* ---- tension maps ------------------------------------------------------- */
+
+void
+mbd_map_free(mbd_map *m)
+{
+	int k;
+
+	if (!m)
+		return;
+	for (k = 0; m->row && k < m->nv; k++) {
+		free(m->row[k].name);
+		free(m->row[k].x);
+		free(m->row[k].y);
+		free(m->row[k].d);
+		free(m->row[k].cum);
+	}
+	free(m->row);
+	free(m->v);
+	free(m);
+}
+
+/* The rounding half-width at interior rate knot j. */
+static double
+map_r(const mbd_map *m, int j)
+{
+	double r = m->round;
+
+	r = fmin(r, 0.5 * (m->v[j] - m->v[j - 1]));
+	return fmin(r, 0.5 * (m->v[j + 1] - m->v[j]));
+}
+
+void
+mbd_map_eval(const mbd_map *m, double l, double v, double out[3])
+{
+	double g[3][3], sl, sr, sl1, sr1, hl, hr, a, r;
+	int k, j, lo, hi, mid;
+
+	if (m->nv == 1) {
+		curve_eval(&m->row[0], l, g[0]);
+		out[0] = g[0][0];
+		out[1] = g[0][1];
+		out[2] = 0;
+		return;
+	}
+	/* k: v[k] <= v < v[k+1], clamped to [0, nv-2] */
+	lo = 0;
+	hi = m->nv - 1;
+	while (hi - lo > 1) {
+		mid = (lo + hi) / 2;
+		if (v < m->v[mid])
+			hi = mid;
+		else
+			lo = mid;
+	}
+	k = lo;
+	j = -1;
+	if (k >= 1 && v - m->v[k] < map_r(m, k))
+		j = k;
+	else if (k + 1 <= m->nv - 2 && m->v[k + 1] - v < map_r(m, k + 1))
+		j = k + 1;
+	if (j < 0) {
+		double t = (v - m->v[k]) / (m->v[k + 1] - m->v[k]);
+		curve_eval(&m->row[k], l, g[0]);
+		curve_eval(&m->row[k + 1], l, g[1]);
+		out[0] = g[0][0] + t * (g[1][0] - g[0][0]);
+		out[1] = g[0][1] + t * (g[1][1] - g[0][1]);
+		out[2] = (g[1][0] - g[0][0]) / (m->v[k + 1] - m->v[k]);
+		return;
+	}
+	/* the corner at v_j: q(v) = G_j - sl r + sl (v - a) + (sr - sl)
+	 * (v - a)^2 / (4 r), a = v_j - r, tangent to both lines at v_j -+ r;
+	 * linear in the rows G, so d/dl is the same in G' */
+	r = map_r(m, j);
+	for (k = 0; k < 3; k++)
+		curve_eval(&m->row[j - 1 + k], l, g[k]);
+	hl = m->v[j] - m->v[j - 1];
+	hr = m->v[j + 1] - m->v[j];
+	sl = (g[1][0] - g[0][0]) / hl;
+	sr = (g[2][0] - g[1][0]) / hr;
+	sl1 = (g[1][1] - g[0][1]) / hl;
+	sr1 = (g[2][1] - g[1][1]) / hr;
+	a = v - (m->v[j] - r);
+	out[0] = g[1][0] - sl * r + sl * a + (sr - sl) * a * a / (4 * r);
+	out[1] = g[1][1] - sl1 * r + sl1 * a + (sr1 - sl1) * a * a / (4 * r);
+	out[2] = sl + (sr - sl) * a / (2 * r);
+}

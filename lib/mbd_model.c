@@ -359,6 +359,133 @@ get_nums(build *B, ini_sec *s, ini_entry *en, double *out, int n, int *got)
 	return RQ_OK;
 }
 
+/* All the numbers of entry en into *out (malloc'd, the caller frees;
+ * *n of them, at least 1). */
+static int
+get_list(build *B, ini_sec *s, ini_entry *en, double **out, int *n)
+{
+	const char *p = en->val;
+	char tok[64];
+	int cap = 16, m = 0;
+	double *v = malloc((size_t)cap * sizeof *v);
+
+	*out = NULL;
+	while (v) {
+		size_t len;
+		while (*p == ' ' || *p == '\t')
+			p++;
+		if (!*p)
+			break;
+		len = strcspn(p, " \t");
+		if (len >= sizeof tok || (memcpy(tok, p, len), tok[len] = '\0',
+		    num(tok, &v[m]) != 0)) {
+			free(v);
+			return err_key(B, s, en, "expected a number, got '%.*s'",
+			    (int)(len < 40 ? len : 40), p);
+		}
+		p += len;
+		if (++m == cap) {
+			double *w = realloc(v, (size_t)(cap *= 2) * sizeof *v);
+			if (!w)
+				free(v);
+			v = w;
+		}
+	}
+	if (!v)
+		return rq_err_set(B->e, RQ_ENOMEM, "out of memory");
+	if (m == 0) {
+		free(v);
+		return err_key(B, s, en, "empty value");
+	}
+	*out = v;
+	*n = m;
+	return RQ_OK;
+}
+
+/* A spring's tension map from map.length (m, increasing), map.velocity
+ * (m/s, increasing), map.tension (one row of lengths per velocity, N)
+ * and map.round (m/s, default 0) into f->map. */
+static int
+parse_map(build *B, ini_sec *s, mbd_force *f)
+{
+	ini_entry *el = get(s, "map.length"), *ev = get(s, "map.velocity"),
+	    *et = get(s, "map.tension"), *er = get(s, "map.round");
+	double *L = NULL, *V = NULL, *T = NULL;
+	int nl = 0, nv = 0, nt = 0, k, i, rc;
+	mbd_map *m;
+
+	if (!el && !ev && !et && !er)
+		return RQ_OK;
+	if (!el || !ev || !et)
+		return err_sec(B, s, "a tension map needs map.length, "
+		    "map.velocity and map.tension");
+	if ((rc = get_list(B, s, el, &L, &nl)) != RQ_OK ||
+	    (rc = get_list(B, s, ev, &V, &nv)) != RQ_OK ||
+	    (rc = get_list(B, s, et, &T, &nt)) != RQ_OK)
+		goto out;
+	rc = RQ_EDATA;
+	if (nl < 2) {
+		err_key(B, s, el, "at least 2 lengths expected");
+		goto out;
+	}
+	for (k = 1; k < nl; k++)
+		if (!(L[k] > L[k - 1])) {
+			err_key(B, s, el, "the lengths must increase");
+			goto out;
+		}
+	for (k = 1; k < nv; k++)
+		if (!(V[k] > V[k - 1])) {
+			err_key(B, s, ev, "the velocities must increase");
+			goto out;
+		}
+	if (nt != nl * nv) {
+		err_key(B, s, et, "%d tensions for %d velocities x %d lengths",
+		    nt, nv, nl);
+		goto out;
+	}
+	if (!(m = calloc(1, sizeof *m)) ||
+	    !(m->row = calloc((size_t)nv, sizeof *m->row))) {
+		free(m);
+		rc = rq_err_set(B->e, RQ_ENOMEM, "out of memory");
+		goto out;
+	}
+	f->map = m;
+	m->nv = nv;
+	m->v = V;
+	V = NULL;
+	if (er && (rc = get_nums(B, s, er, &m->round, 1, NULL)) != RQ_OK)
+		goto out;
+	if (!(m->round >= 0)) {
+		rc = err_key(B, s, er, "must be >= 0, got %s", er->val);
+		goto out;
+	}
+	for (k = 0; k < nv; k++) {
+		mbd_curve *c = &m->row[k];
+		c->n = (size_t)nl;
+		c->pchip = 1;
+		c->name = malloc(strlen(f->name) + 1);
+		c->x = malloc((size_t)nl * sizeof *c->x);
+		c->y = malloc((size_t)nl * sizeof *c->y);
+		if (!c->name || !c->x || !c->y) {
+			rc = rq_err_set(B->e, RQ_ENOMEM, "out of memory");
+			goto out;
+		}
+		strcpy(c->name, f->name);
+		for (i = 0; i < nl; i++) {
+			c->x[i] = L[i];
+			c->y[i] = T[(size_t)k * nl + i];
+		}
+		if ((rc = mbd_curve_build(c, B->e)) != RQ_OK)
+			goto out;
+	}
+	rc = RQ_OK;
+out:
+	free(L);
+	free(V);
+	free(T);
+	return rc;
+}
+
 static int
 get_vec(build *B, ini_sec *s, const char *key, double *out, int n,
     int required)
@@ -1045,7 +1172,8 @@ do_force(build *B, ini_sec *s, mbd_force *f)
 		    "bushing, force, torque)", en->val);
 	if ((rc = check_known(B, s, f->type == FT_SPRING ? "type, i, j, "
 	    "stiffness, force_deflection, damping, force_velocity, actuator, "
-	    "length" : f->type == FT_BUSHING ? "type, i, j, report, stiffness, "
+	    "length, map.length, map.velocity, map.tension, map.round" :
+	    f->type == FT_BUSHING ? "type, i, j, report, stiffness, "
 	    "damping, k.x, k.y, k.z, k.rx, k.ry, k.rz, c.x, c.y, c.z, c.rx, "
 	    "c.ry, c.rz" : "type, i, reaction, frame, value, x, y, z")) != RQ_OK)
 		return rc;
@@ -1084,7 +1212,7 @@ do_force(build *B, ini_sec *s, mbd_force *f)
 		if ((en = get(s, "length")) && (rc = get_pos(B, s, "length",
 		    &f->len0, 1)) != RQ_OK)
 			return rc;
-		return RQ_OK;
+		return parse_map(B, s, f);
 	}
 	if (f->type == FT_BUSHING) {
 		double v[6];
@@ -1621,8 +1749,10 @@ mbd_system_free(mbd_system *s)
 		free(s->jt[k].name);
 	free(s->jt);
 	free(s->pr);
-	for (k = 0; k < s->nf; k++)
+	for (k = 0; k < s->nf; k++) {
 		free(s->fe[k].name);
+		mbd_map_free(s->fe[k].map);
+	}
 	free(s->fe);
 	for (k = 0; k < s->ncv; k++)
 		mbd_curve_free(s->cv[k]);

@@ -261,6 +261,127 @@ test_functions(void)
 	}
 }
 
+/* A tension map of nv rows over nl lengths (rows pchip in the length). */
+static mbd_map *
+tmap(int nl, const double *l, int nv, const double *v, const double *T,
+    double round)
+{
+	mbd_map *m = calloc(1, sizeof *m);
+	int k;
+
+	m->nv = nv;
+	m->v = malloc((size_t)nv * sizeof *m->v);
+	memcpy(m->v, v, (size_t)nv * sizeof *v);
+	m->round = round;
+	m->row = calloc((size_t)nv, sizeof *m->row);
+	for (k = 0; k < nv; k++) {
+		mbd_curve *c = curve("row", 1, nl, l, T + (size_t)k * nl);
+		m->row[k] = *c;
+		free(c);
+	}
+	return m;
+}
+
+/*
+ * Tension maps against hand-computed values: Chrono's HMMWV front shock
+ * (data/vehicle/hmmwv/suspension/HMMWV_DoubleWishboneFront_mapShock.json,
+ * rates in N s/m: midstroke compression 12521.5641 and rebound
+ * 22460.0083 between the lengths 0.324104 and 0.418592 m, bump rates
+ * 5896.5 and 60068.5 outside), rounded over 0.05 m/s:
+ *  - a row on a plateau is linear in v away from the corners:
+ *    T(0.37, 0.2) = 0.2 x 22460.0083 (the rows at +-1/3 m/s lie on the
+ *    lines);
+ *  - at the corner, q(0) = (s_r - s_l) r / 4;
+ *  - in the ramp 0.293624 -> 0.324104 between a plateau and the next,
+ *    pchip's slopes at both ends are 0 (Fritsch-Carlson: neighbouring
+ *    secants of opposite sign or zero), so at the midpoint T is the mean
+ *    of the plateaus and dT/dl = 1.5 x their difference / the width;
+ * and the derivatives against central differences, and continuity of T
+ * and dT/dv at the rounding's ends.
+ */
+static void
+test_map(void)
+{
+	static const double l[15] = { 0.273304, 0.278384, 0.283464, 0.288544,
+		0.293624, 0.324104, 0.343002, 0.361899, 0.380797, 0.399694,
+		0.418592, 0.423672, 0.428752, 0.433832, 0.438912 };
+	static const double v[5] = { -0.666667, -0.333333, 0, 0.333333,
+		0.666667 };
+	static const int mid[15] = { 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0,
+		0 };
+	double T[75], o[3], p[3], q[3], cc = 12521.5641, cr = 22460.0083;
+	double bc = 5896.5, br = 60068.5, r = 0.05, sl, sr, want, h, err;
+	mbd_map *m;
+	int i, k;
+
+	for (k = 0; k < 5; k++)
+		for (i = 0; i < 15; i++)
+			T[k * 15 + i] = v[k] * (v[k] < 0 ? (mid[i] ? cc : bc) :
+			    (mid[i] ? cr : br));
+	m = tmap(15, l, 5, v, T, r);
+	mbd_map_eval(m, 0.37, 0.2, o);
+	OK(fabs(o[0] - 0.2 * cr) < 1e-9 * cr && fabs(o[2] - cr) < 1e-9 * cr &&
+	    fabs(o[1]) < 1e-9, "map: midstroke rebound at 0.2 m/s: T = %.10g "
+	    "(hand %.10g), dT/dv = %.10g", o[0], 0.2 * cr, o[2]);
+	mbd_map_eval(m, 0.37, -0.5, o);
+	OK(fabs(o[0] + 0.5 * cc) < 1e-9 * cc, "map: midstroke compression "
+	    "at -0.5 m/s: T = %.10g (hand %.10g)", o[0], -0.5 * cc);
+	mbd_map_eval(m, 0.43, 1.0, o);
+	OK(fabs(o[0] - br) < 1e-6 * br, "map: beyond the rows, the bump rate "
+	    "extrapolated: T(0.43, 1) = %.10g (hand %.10g)", o[0], br);
+	sl = T[2 * 15 + 7] - T[1 * 15 + 7];
+	sl /= v[2] - v[1];
+	sr = (T[3 * 15 + 7] - T[2 * 15 + 7]) / (v[3] - v[2]);
+	want = (sr - sl) * r / 4;
+	mbd_map_eval(m, 0.37, 0, o);
+	OK(fabs(o[0] - want) < 1e-9 * cr && fabs(o[2] - (sl + sr) / 2) <
+	    1e-9 * cr, "map: the corner at 0 rounded: T(0.37, 0) = %.10g "
+	    "(hand (s_r - s_l) r / 4 = %.10g), dT/dv = %.10g (hand %.10g)",
+	    o[0], want, o[2], (sl + sr) / 2);
+	{
+		double lm = 0.5 * (l[4] + l[5]), Tb = 0.2 * br, Tm = 0.2 * cr;
+		mbd_map_eval(m, lm, 0.2, o);
+		OK(fabs(o[0] - 0.5 * (Tb + Tm)) < 1e-9 * cr &&
+		    fabs(o[1] - 1.5 * (Tm - Tb) / (l[5] - l[4])) < 1e-6 * cr / 0.03,
+		    "map: mid-ramp T = %.10g (hand %.10g), dT/dl = %.10g (hand "
+		    "%.10g)", o[0], 0.5 * (Tb + Tm), o[1], 1.5 * (Tm - Tb) /
+		    (l[5] - l[4]));
+	}
+	/* derivatives by central differences, inside and outside the
+	 * roundings and the ramps */
+	err = 0;
+	for (k = 0; k < 40; k++) {
+		/* a lattice of points, shifted off the knots (rnd() is left to
+		 * the random states below) */
+		double x = 0.2713 + 0.18 * (k % 8) / 7;
+		double y = -0.8123 + 1.6 * (k / 8) / 4 + 0.011 * (k % 3);
+		mbd_map_eval(m, x, y, o);
+		h = 1e-7;
+		mbd_map_eval(m, x + h, y, p);
+		mbd_map_eval(m, x - h, y, q);
+		err = fmax(err, fabs((p[0] - q[0]) / (2 * h) - o[1]) / (br / 0.03));
+		h = 1e-7;
+		mbd_map_eval(m, x, y + h, p);
+		mbd_map_eval(m, x, y - h, q);
+		err = fmax(err, fabs((p[0] - q[0]) / (2 * h) - o[2]) / br);
+	}
+	OK(err < 1e-6, "map: dT/dl and dT/dv = central differences (worst "
+	    "%.1e of the largest rate)", err);
+	/* C1 at the ends of the corner's rounding */
+	err = 0;
+	for (k = -1; k <= 1; k += 2) {
+		double e = 1e-9;
+		mbd_map_eval(m, 0.37, k * r - e, p);
+		mbd_map_eval(m, 0.37, k * r + e, q);
+		/* across 2e: T moves by 2e dT/dv, dT/dv by O(e) */
+		err = fmax(err, fabs(q[0] - p[0] - 2 * e * p[2]) / (br * 1e-9) +
+		    fabs(p[2] - q[2]) / br);
+	}
+	OK(err < 1e-6, "map: T and dT/dv continuous where the rounding meets "
+	    "the lines (%.1e)", err);
+	mbd_map_free(m);
+}
+
 int
 main(void)
 {
@@ -274,6 +395,7 @@ main(void)
 	int k, a;
 
 	test_functions();
+	test_map();
 	memset(&s, 0, sizeof s);
 	memset(mk, 0, sizeof mk);
 	for (k = 0; k < 3; k++) {
@@ -309,6 +431,17 @@ main(void)
 	memset(&f.c[0], 0, sizeof f.c[0]);
 	memset(&f.act, 0, sizeof f.act);
 	check_force("tabulated spring (conservative)", &s, &f, 1, 1);
+	{
+		/* a tension map over the random states' lengths (0.2-2 m) */
+		double ml[] = { 0.2, 0.8, 1.1, 1.3, 2.5 }, mv[] = { -1, 0, 1 };
+		double mt[] = { -50, -50, -90, -90, -60, 0, 0, 0, 0, 0, 80, 80,
+			300, 300, 120 };
+		f.map = tmap(5, ml, 3, mv, mt, 0.3);
+		check_force("spring with a tabulated stop and a tension map", &s,
+		    &f, 1, 0);
+		mbd_map_free(f.map);
+		f.map = NULL;
+	}
 
 	/* bushing */
 	memset(&f, 0, sizeof f);
