@@ -73,9 +73,10 @@ typedef struct mbd_map {
 /* T, dT/dl, dT/dl' at (l, v) into out[3].  C1 in both: the rows are C1
  * in l (linear beyond the lengths' ends), and between the rows the
  * piecewise linear interpolant in v (extrapolated beyond the end rows)
- * has each interior corner v_j replaced on |v - v_j| < r_j by the
- * parabola that meets both lines tangentially (r_j = round, at most half
- * of either neighbouring gap). */
+ * has each interior corner v_j rounded on |v - v_j| < r_j by a cubic
+ * smoothstep that meets both lines tangentially and keeps the row's
+ * value at v_j (r_j = round, at most half of either neighbouring gap;
+ * see mbd_math.c). */
 void mbd_map_eval(const mbd_map *m, double l, double v, double out[3]);
 /* Frees m's rows and m (NULL is fine). */
 void mbd_map_free(mbd_map *m);

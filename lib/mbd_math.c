@@ -467,9 +467,15 @@ mbd_map_eval(const mbd_map *m, double l, double v, double out[3])
 		out[2] = (g[1][0] - g[0][0]) / (m->v[k + 1] - m->v[k]);
 		return;
 	}
-	/* the corner at v_j: q(v) = G_j - sl r + sl (v - a) + (sr - sl)
-	 * (v - a)^2 / (4 r), a = v_j - r, tangent to both lines at v_j -+ r;
-	 * linear in the rows G, so d/dl is the same in G' */
+	/* the corner at v_j: with x = v - v_j, u = x / r, the left line
+	 * G_j + sl x plus (sr - sl) rho(x), rho(x) = x s(u), s(u) = 1/2 +
+	 * (3u - u^3)/4 the smoothstep from 0 at u = -1 to 1 at u = 1 (zero
+	 * slope at both): rho meets 0 and x with their slopes at x = -+r,
+	 * so T is C1 and keeps the row's value at v_j (T(l, 0) = 0 for a
+	 * damper: no force at rest), and T / x lies between sl and sr (a
+	 * damper whose rates are positive stays dissipative: T v > 0);
+	 * rho' = 1/2 + 3u/2 - u^3.  Linear in the rows G, so d/dl is the
+	 * same in G' */
 	r = map_r(m, j);
 	for (k = 0; k < 3; k++)
 		curve_eval(&m->row[j - 1 + k], l, g[k]);
@@ -479,8 +485,12 @@ mbd_map_eval(const mbd_map *m, double l, double v, double out[3])
 	sr = (g[2][0] - g[1][0]) / hr;
 	sl1 = (g[1][1] - g[0][1]) / hl;
 	sr1 = (g[2][1] - g[1][1]) / hr;
-	a = v - (m->v[j] - r);
-	out[0] = g[1][0] - sl * r + sl * a + (sr - sl) * a * a / (4 * r);
-	out[1] = g[1][1] - sl1 * r + sl1 * a + (sr1 - sl1) * a * a / (4 * r);
-	out[2] = sl + (sr - sl) * a / (2 * r);
+	a = v - m->v[j];
+	{
+		double u = a / r, rho = a * (0.5 + 0.25 * u * (3 - u * u)),
+		    drho = 0.5 + u * (1.5 - u * u);
+		out[0] = g[1][0] + sl * a + (sr - sl) * rho;
+		out[1] = g[1][1] + sl1 * a + (sr1 - sl1) * rho;
+		out[2] = sl + (sr - sl) * drho;
+	}
 }

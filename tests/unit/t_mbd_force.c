@@ -291,7 +291,10 @@ tmap(int nl, const double *l, int nv, const double *v, const double *T,
  *  - a row on a plateau is linear in v away from the corners:
  *    T(0.37, 0.2) = 0.2 x 22460.0083 (the rows at +-1/3 m/s lie on the
  *    lines);
- *  - at the corner, q(0) = (s_r - s_l) r / 4;
+ *  - at the corner the row's value is kept, T(l, 0) = 0, with dT/dv =
+ *    (s_l + s_r) / 2, and at v = -+r/2 T = v (s_l + (s_r - s_l) s) with
+ *    the smoothstep s(-+1/2) = 5/32, 27/32;
+ *  - the damper stays dissipative: T v > 0 for v != 0 at all lengths;
  *  - in the ramp 0.293624 -> 0.324104 between a plateau and the next,
  *    pchip's slopes at both ends are 0 (Fritsch-Carlson: neighbouring
  *    secants of opposite sign or zero), so at the midpoint T is the mean
@@ -332,12 +335,32 @@ test_map(void)
 	sl = T[2 * 15 + 7] - T[1 * 15 + 7];
 	sl /= v[2] - v[1];
 	sr = (T[3 * 15 + 7] - T[2 * 15 + 7]) / (v[3] - v[2]);
-	want = (sr - sl) * r / 4;
 	mbd_map_eval(m, 0.37, 0, o);
-	OK(fabs(o[0] - want) < 1e-9 * cr && fabs(o[2] - (sl + sr) / 2) <
-	    1e-9 * cr, "map: the corner at 0 rounded: T(0.37, 0) = %.10g "
-	    "(hand (s_r - s_l) r / 4 = %.10g), dT/dv = %.10g (hand %.10g)",
-	    o[0], want, o[2], (sl + sr) / 2);
+	OK(fabs(o[0]) < 1e-9 * cr && fabs(o[2] - (sl + sr) / 2) < 1e-9 * cr,
+	    "map: the corner at 0 rounded through the row's value: T(0.37, 0) "
+	    "= %.3g (hand 0), dT/dv = %.10g (hand %.10g)", o[0], o[2],
+	    (sl + sr) / 2);
+	err = 0;
+	for (k = -1; k <= 1; k += 2) {
+		double x = k * r / 2;
+		want = x * (sl + (sr - sl) * (k < 0 ? 5.0 : 27.0) / 32);
+		mbd_map_eval(m, 0.37, x, o);
+		err = fmax(err, fabs(o[0] - want) / (cr * r));
+	}
+	OK(err < 1e-9, "map: T(0.37, -+r/2) = -+r/2 (s_l + (s_r - s_l) "
+	    "{5, 27}/32) (worst %.1e of cr r)", err);
+	/* dissipative: T v > 0 off v = 0, on the plateaus and in the ramps */
+	want = 1;
+	for (i = 0; i <= 200; i++)
+		for (k = -400; k <= 400; k++) {
+			double x = 0.27 + 0.17 * i / 200, y = k * 0.8 / 400;
+			if (k == 0)
+				continue;
+			mbd_map_eval(m, x, y, o);
+			want = fmin(want, o[0] * y / (bc * y * y));
+		}
+	OK(want > 0.99, "map: dissipative, T v >= %.4f x the least rate x "
+	    "v^2 (bump compression %.6g N s/m)", want, bc);
 	{
 		double lm = 0.5 * (l[4] + l[5]), Tb = 0.2 * br, Tm = 0.2 * cr;
 		mbd_map_eval(m, lm, 0.2, o);
