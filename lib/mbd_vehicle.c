@@ -35,6 +35,8 @@
 #include "tire.h"
 
 #define VH_MAXTAB 64
+/* the shock map's tensions: up to VH_MAXTAB rates x lengths */
+#define VH_MAXMAP 1024
 /* Gravity, m/s^2 (standard gravity rounded as in the engine's models). */
 #define VH_G 9.81
 
@@ -51,6 +53,10 @@ typedef struct vh_axle {
 	int spring_n, spring_fn;
 	double spring_scale, spring_min, spring_max, stop_k;
 	double shock_comp, shock_reb, shock_scale, shock_round;
+	/* the shock's tension map (shock.map.*): nml lengths, nmv rates,
+	 * nmf tensions (nmv rows of nml); nml = 0: none */
+	double map_l[VH_MAXTAB], map_v[VH_MAXTAB], map_f[VH_MAXMAP];
+	int nml, nmv, nmf;
 	double bk, bc, bkr, bcr;
 	double m_belt, J_belt[3], belt_k[3], belt_c[3], belt_kr[3], belt_cr[3];
 	tire_params tire;
@@ -105,6 +111,7 @@ typedef struct vh_param {
 	double *d;
 	int *cnt;            /* P_TAB */
 	int req, set;
+	char where[128];     /* where it was set: "file:line", "--set KEY" */
 } vh_param;
 
 typedef struct vh_tab {
@@ -163,8 +170,14 @@ axle_params(vh_tab *t, const char *pre, vh_axle *a)
 	padd(t, pre, "spring.min_length", P_NUM, 1, &a->spring_min, NULL, 1);
 	padd(t, pre, "spring.max_length", P_NUM, 1, &a->spring_max, NULL, 1);
 	padd(t, pre, "spring.stop_stiffness", P_NUM, 1, &a->stop_k, NULL, 1);
-	padd(t, pre, "shock.compression", P_NUM, 1, &a->shock_comp, NULL, 1);
-	padd(t, pre, "shock.rebound", P_NUM, 1, &a->shock_reb, NULL, 1);
+	padd(t, pre, "shock.compression", P_NUM, 1, &a->shock_comp, NULL, 0);
+	padd(t, pre, "shock.rebound", P_NUM, 1, &a->shock_reb, NULL, 0);
+	padd(t, pre, "shock.map.length", P_TAB, VH_MAXTAB, a->map_l, &a->nml,
+	    0);
+	padd(t, pre, "shock.map.velocity", P_TAB, VH_MAXTAB, a->map_v,
+	    &a->nmv, 0);
+	padd(t, pre, "shock.map.force", P_TAB, VH_MAXMAP, a->map_f, &a->nmf,
+	    0);
 	padd(t, pre, "shock.round", P_NUM, 1, &a->shock_round, NULL, 0);
 	padd(t, pre, "shock.scale", P_NUM, 1, &a->shock_scale, NULL, 0);
 	padd(t, pre, "bushing.k", P_NUM, 1, &a->bk, NULL, 1);
@@ -222,7 +235,7 @@ parse_nums(const char *val, double *out, int max, int *got)
 		if (!*p)
 			break;
 		if (n == max)
-			return -1;
+			return -2;
 		out[n] = strtod(p, &end);
 		if (end == p || !isfinite(out[n]))
 			return -1;
@@ -240,8 +253,8 @@ static int
 set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
     const char *where, rq_err *e)
 {
-	int k, got = 0;
-	double buf[VH_MAXTAB];
+	int k, got = 0, n = 0;
+	double buf[VH_MAXMAP];
 
 	if (!strncmp(key, "front.tire.", 11) || !strncmp(key, "rear.tire.", 10)) {
 		int ax = key[0] == 'r';
@@ -276,10 +289,14 @@ set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
 	if (k == t->n)
 		return rq_err_set(e, RQ_EDATA, "%s: unknown key '%s' (see "
 		    "mbd-vehicle(5))", where, key);
-	if (parse_nums(val, buf, t->p[k].type == P_TAB ? VH_MAXTAB : 6, &got) !=
-	    0)
-		return rq_err_set(e, RQ_EDATA, "%s: key '%s': bad number list '%s'",
-		    where, key, val);
+	if ((got = parse_nums(val, buf, t->p[k].type == P_TAB ? t->p[k].n : 6,
+	    &n)) == -2 && t->p[k].type == P_TAB)
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': more than %d "
+		    "numbers", where, key, t->p[k].n);
+	if (got != 0)
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': bad number list '%.60s"
+		    "%s'", where, key, val, strlen(val) > 60 ? "..." : "");
+	got = n;
 	switch (t->p[k].type) {
 	case P_NUM:
 		if (got != 1)
@@ -303,6 +320,7 @@ set_param(mbd_vehicle *v, vh_tab *t, const char *key, const char *val,
 	}
 	memcpy(t->p[k].d, buf, (size_t)got * sizeof *buf);
 	t->p[k].set = 1;
+	snprintf(t->p[k].where, sizeof t->p[k].where, "%s", where);
 	return RQ_OK;
 }
 
@@ -313,6 +331,69 @@ axle_defaults(vh_axle *a)
 	a->shock_scale = 1;
 	a->shock_round = 0.05;
 	tire_params_default(&a->tire);
+}
+
+/* key's entry (it is one of all_params'). */
+static const vh_param *
+tab_get(const vh_tab *t, const char *key)
+{
+	int k;
+
+	for (k = 0; k < t->n; k++)
+		if (strcmp(t->p[k].key, key) == 0)
+			return &t->p[k];
+	return NULL;
+}
+
+/* RQ_EDATA unless the shock of axle an (x) has its two rates or a whole
+ * map (shock.map.length, .velocity, .force): at least 2 lengths, both
+ * knot lists increasing, a tension per velocity and length. */
+static int
+check_shock(const vh_axle *x, const vh_tab *t, const char *an,
+    const char *name, rq_err *e)
+{
+	static const char *const sub[] = { "compression", "rebound",
+		"map.length", "map.velocity", "map.force" };
+	const vh_param *p[5];
+	char key[64];
+	int k, i, hm;
+
+	for (k = 0; k < 5; k++) {
+		snprintf(key, sizeof key, "%s.shock.%s", an, sub[k]);
+		p[k] = tab_get(t, key);
+	}
+	hm = p[2]->set || p[3]->set || p[4]->set;
+	if (hm && (p[0]->set || p[1]->set))
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': the shock has a "
+		    "map (shock.map.*): give it or the rates shock.compression "
+		    "and shock.rebound, not both", p[0]->set ? p[0]->where :
+		    p[1]->where, p[0]->set ? p[0]->key : p[1]->key);
+	if (!hm) {
+		for (k = 0; k < 2; k++)
+			if (!p[k]->set)
+				return rq_err_set(e, RQ_EDATA, "%s: missing key '%s' "
+				    "(or a map, %s.shock.map.*)", name, p[k]->key, an);
+		return RQ_OK;
+	}
+	for (k = 2; k < 5; k++)
+		if (!p[k]->set)
+			return rq_err_set(e, RQ_EDATA, "%s: missing key '%s' (a "
+			    "shock map needs shock.map.length, shock.map.velocity and "
+			    "shock.map.force)", name, p[k]->key);
+	for (k = 2; k < 4; k++) {
+		const double *q = k == 2 ? x->map_l : x->map_v;
+		int n = k == 2 ? x->nml : x->nmv;
+		for (i = 1; i < n; i++)
+			if (!(q[i] > q[i - 1]))
+				return rq_err_set(e, RQ_EDATA, "%s: key '%s': not "
+				    "increasing (%.10g then %.10g, numbers %d and %d)",
+				    p[k]->where, p[k]->key, q[i - 1], q[i], i, i + 1);
+	}
+	if (x->nmf != x->nml * x->nmv)
+		return rq_err_set(e, RQ_EDATA, "%s: key '%s': %d tensions, "
+		    "expected %d velocities x %d lengths = %d", p[4]->where,
+		    p[4]->key, x->nmf, x->nmv, x->nml, x->nmv * x->nml);
+	return RQ_OK;
 }
 
 /* RQ_EDATA unless J (Ixx Iyy Izz [Ixy Ixz Iyz]) is the inertia of some
@@ -374,6 +455,8 @@ check_vehicle(mbd_vehicle *v, vh_tab *t, const char *name, rq_err *e)
 		    !(x->m_lca > 0) || !(x->m_wheel >= 0) || !(x->m_belt > 0))
 			return rq_err_set(e, RQ_EDATA, "%s: %s: masses must be "
 			    "positive", name, an);
+		if ((k = check_shock(x, t, an, name, e)) != RQ_OK)
+			return k;
 		if (!(x->spring_l0 > 0) || !(x->spring_min < x->spring_max) ||
 		    !(x->stop_k >= 0) || !(x->spring_scale > 0) ||
 		    !(x->shock_scale >= 0) || !(x->shock_comp >= 0) ||
@@ -422,14 +505,16 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 {
 	mbd_vehicle *v;
 	vh_tab *t;
-	char sec[32] = "", line[4096], where[4400], key[4200];
+	char sec[32] = "", *line, where[4400], key[4200];
 	size_t pos = 0;
 	int lineno = 0, rc = RQ_OK, k;
 
 	*out = NULL;
 	v = calloc(1, sizeof *v);
 	t = calloc(1, sizeof *t);
-	if (!v || !t || !(v->name = malloc(strlen(name) + 1))) {
+	line = malloc(len + 1);    /* any line fits: a map's are long */
+	if (!v || !t || !line || !(v->name = malloc(strlen(name) + 1))) {
+		free(line);
 		free(t);
 		mbd_vehicle_free(v);
 		return rq_err_set(e, RQ_ENOMEM, "out of memory");
@@ -452,8 +537,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 		char *p, *q, *eq;
 		lineno++;
 		while (pos < len && text[pos] != '\n') {
-			if (n + 1 < sizeof line)
-				line[n++] = text[pos];
+			line[n++] = text[pos];
 			pos++;
 		}
 		pos++;
@@ -528,6 +612,7 @@ mbd_vehicle_parse(mbd_vehicle **out, const char *text, size_t len,
 	}
 	if (rc == RQ_OK)
 		rc = check_vehicle(v, t, name, e);
+	free(line);
 	free(t);
 	if (rc != RQ_OK) {
 		mbd_vehicle_free(v);
@@ -1284,8 +1369,24 @@ w_corner(vh_w *w, mbd_vehicle *v, int c, const double *cg, const vh_pose *ps)
 	    "j = %s_lca.spring\nforce_deflection = curve %s_spring_k\n"
 	    "length = %.17g\n", n, n, n, an, a->spring_l0);
 	fprintf(w->fp, "[force %s_shock]\ntype = spring\ni = chassis.%s_shock\n"
-	    "j = %s_lca.shock\nstiffness = 0\nforce_velocity = curve %s_shock_c\n",
-	    n, n, n, an);
+	    "j = %s_lca.shock\nstiffness = 0\n", n, n, n);
+	if (a->nml) {
+		/* the tension map, its corners in the rate rounded over
+		 * +-shock.round */
+		int q;
+		fprintf(w->fp, "map.length =");
+		for (q = 0; q < a->nml; q++)
+			fprintf(w->fp, " %.17g", a->map_l[q]);
+		fprintf(w->fp, "\nmap.velocity =");
+		for (q = 0; q < a->nmv; q++)
+			fprintf(w->fp, " %.17g", a->map_v[q]);
+		fprintf(w->fp, "\nmap.tension =");
+		for (q = 0; q < a->nmf; q++)
+			fprintf(w->fp, " %.17g", a->map_f[q] * a->shock_scale);
+		fprintf(w->fp, "\nmap.round = %.17g\n", a->shock_round);
+	} else {
+		fprintf(w->fp, "force_velocity = curve %s_shock_c\n", an);
+	}
 	fprintf(w->fp, "[force %s_ring]\ntype = bushing\ni = %s_belt.centre\n"
 	    "j = %s_wheel.centre\nstiffness = %.17g %.17g %.17g %.17g %.17g %.17g\n"
 	    "damping = %.17g %.17g %.17g %.17g %.17g %.17g\n", n, n, n,
@@ -1375,7 +1476,9 @@ build_text(mbd_vehicle *v, const mbd_vehicle_run *r, double zroad,
 		 * cubics (the lines stay lines beyond: pchip keeps collinear
 		 * knots' slopes); a kink there cost an error-test failure at
 		 * every reversal of the shock */
-		if (x->shock_round > 0) {
+		if (x->nml) {
+			/* the map instead (w_axle) */
+		} else if (x->shock_round > 0) {
 			double cc = x->shock_comp * x->shock_scale, cr = x->shock_reb *
 			    x->shock_scale, vr = x->shock_round;
 			int k;

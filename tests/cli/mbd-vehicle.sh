@@ -13,7 +13,11 @@
 #     acceleration and the bushing loads hold still (stated bounds), the
 #     speed is held; from the statics the start transient (rolling
 #     resistance and drive torque set in) has died out to 1 % by 0.6 s;
-#   - the shock's force follows its rounded force-velocity curve;
+#   - the shock's force follows its rounded force-velocity curve (the
+#     rates) and its map (Chrono's, hmmwv.ini: the midstroke and bump
+#     rates by hand on the plateaus, between them in the ramp); a map
+#     constant in the length gives the run of the rates it equals; the
+#     statics, the weight and the symmetry above are the map's;
 #   - a half-sine cleat: the enveloping tire's effective height rises over
 #     a length of the order of the contact patch, the point tire's over
 #     the cleat's; the peak load lies in a band around the quasi-static
@@ -22,7 +26,7 @@
 #     by < 1 % RMS, a 100x tighter run by < 1 %; the coloured FD Jacobian
 #     gives the analytic one's loads;
 #   - failure paths: bad keys (file:line:key), bad --set, bad usage, a bad
-#     road, no partial -o file.
+#     road, no partial -o file, malformed shock maps (file:line:key).
 . "$RQ_TOP/tests/cli/lib.sh"
 V=$TOP/samples/vehicles/hmmwv.ini
 command -v python3 > /dev/null || { skip "python3 not installed"; finish; }
@@ -232,14 +236,35 @@ check "symmetric road: $2 left/right channel pairs mirror-identical (worst relat
     py "exit(0 if $1 < 1e-6 and $2 == 52 else 1)"
 check "symmetric road: no lateral motion or roll ($3 < 1e-7 m, rad)" py "exit(0 if $3 < 1e-7 else 1)"
 
-# the shock's corner at zero velocity rounded (mbd-vehicle(5) shock.round):
-# its force against the rate of its length (central differences at
-# 0.2 ms) follows (cr + cc)/2 v + (cr - cc)/2 v tanh(v / 0.05), not the
-# two lines (which differ from it by up to 70 N)
-mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.6 --dt-out 0.0002 \
-    -c 'fl_shock_f,fl_shock_length' -o shock.csv
+# a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
+py "
+write_grid('cleat.csv', [-2 + 0.01 * i for i in range(1601)], [-1.5 + 0.1 * j for j in range(31)],
+    lambda xi, yi: 0.05 * math.sin(math.pi * (xi - 9.9) / 0.2) if 9.9 < xi < 10.1 else 0.0)
+"
+road-to-rgr -o cleat.rgrd cleat.csv
+
+# the vehicle with the shocks' midstroke rates instead of their maps
+# (rates.ini), and with maps constant in the length that equal those
+# rates (const.ini)
+awk '/^shock.map.length/ { n++; if (n == 1) print "shock.compression = 12521.5641\nshock.rebound = 22460.0083"
+	else print "shock.compression = 14535.5219\nshock.rebound = 35025.354"; next }
+    /^shock.map/ { next } { print }' "$V" > rates.ini
+awk '/^shock.map.length/ { n++; print "shock.map.length = 0.2 0.6\nshock.map.velocity = -1 0 1"
+	if (n == 1) print "shock.map.force = -12521.5641 -12521.5641 0 0 22460.0083 22460.0083"
+	else print "shock.map.force = -14535.5219 -14535.5219 0 0 35025.354 35025.354"; next }
+    /^shock.map/ { next } { print }' "$V" > const.ini
+check "rates.ini and const.ini: two rates and one map per axle" sh -c \
+    "[ \$(grep -c '^shock.rebound' rates.ini) = 2 ] && [ \$(grep -c '^shock.map' rates.ini) = 0 ] &&
+     [ \$(grep -c '^shock.map.force = -1' const.ini) = 2 ] && [ \$(grep -c '^shock.rebound' const.ini) = 0 ]"
+
+# the rates' shock: its corner at zero velocity rounded (mbd-vehicle(5)
+# shock.round): its force against the rate of its length (central
+# differences at 0.2 ms) follows (cr + cc)/2 v + (cr - cc)/2 v tanh(v /
+# 0.05), not the two lines (which differ from it by up to 70 N)
+mbd-run -V rates.ini -r sym.rgrd --start 0 -t 0.6 --dt-out 0.0002 \
+    -c 'fl_shock_f,fl_shock_length' -o shock-rates.csv
 r=$(py "
-d = rd('shock.csv'); t, f, L = d['t'], d['fl_shock_f'], d['fl_shock_length']
+d = rd('shock-rates.csv'); t, f, L = d['t'], d['fl_shock_f'], d['fl_shock_length']
 cc, cr, w = 12521.5641, 22460.0083, 0.05
 a = b = 0; n = 0
 for i in range(1, len(t) - 1):
@@ -251,15 +276,77 @@ for i in range(1, len(t) - 1):
     b = max(b, abs(f[i] - (cr if v > 0 else cc) * v))
 print('%.3g %.3g %d' % (a, b, n))")
 set -- $r
-check "shock: force = the rounded curve within 10 N ($1 N over $3 rows below 0.2 m/s; the two lines: $2 N)" \
+check "shock rates: force = the rounded curve within 10 N ($1 N over $3 rows below 0.2 m/s; the two lines: $2 N)" \
     py "exit(0 if $1 < 10 and $2 > 30 and $3 > 100 else 1)"
 
-# a half-sine cleat 0.05 m high, 0.2 m long, across the road at x = 10
-py "
-write_grid('cleat.csv', [-2 + 0.01 * i for i in range(1601)], [-1.5 + 0.1 * j for j in range(31)],
-    lambda xi, yi: 0.05 * math.sin(math.pi * (xi - 9.9) / 0.2) if 9.9 < xi < 10.1 else 0.0)
-"
-road-to-rgr -o cleat.rgrd cleat.csv
+# a map constant in the length is the rate curve it equals: with the
+# corners unrounded (shock.round 0: both piecewise linear in the rate)
+# and a shock.scale, the two vehicles' runs agree to 1e-9
+Z="--set front.shock.round=0 --set rear.shock.round=0 --set front.shock.scale=1.5"
+mbd-run -V rates.ini $Z -r sym.rgrd --start 0 -t 0.6 --dt-out 0.002 \
+    -c '*_shock_f,*_lca_*_f?,cg_z,pitch,roll' -o eq-rates.csv
+mbd-run -V const.ini $Z -r sym.rgrd --start 0 -t 0.6 --dt-out 0.002 \
+    -c '*_shock_f,*_lca_*_f?,cg_z,pitch,roll' -o eq-map.csv
+r=$(py "
+a = rd('eq-rates.csv'); b = rd('eq-map.csv')
+print('%.3g %d %.4g' % (max(max(abs(a[k] - b[k])) / max(abs(a[k])) for k in a if k != 't'),
+    len(a) - 1, max(abs(a['fl_shock_f']))))")
+set -- $r
+check "shock map constant in the length = the rates' curve: $2 channels within $1 of their largest (fl shock up to $3 N)" \
+    py "exit(0 if $1 < 1e-9 and $2 == 31 and $3 > 500 else 1)"
+
+# the shock's tension map (mbd-vehicle(5) shock.map.*, Chrono's
+# HMMWV_DoubleWishboneFront_mapShock.json): its force against the rate of
+# its length (central differences at 0.2 ms), on the midstroke plateau
+# (12.76-16.48 in) and beyond the rebound bump (> 16.68 in: the front
+# shock sits at 16.49 in at rest), below 0.2 m/s, follows the two rates'
+# lines with the corner at 0 rounded over +-shock.round (0.05 m/s) by the
+# smoothstep: v (cc + (cr - cc) s(v / r)), s(u) = 1/2 + (3u - u^3)/4,
+# hand-written here from the rates (lbf s/in x 175.12677); in the ramps
+# between the plateaus (pchip in the length, monotone) it lies between
+# the two plateaus' forces.  At rtol 1e-6, atol 1e-8: at the defaults
+# the velocities' error (to 4e-4 m/s) times the bump rebound rate (60068
+# N s/m) reaches 25 N; here the law holds to 1 N
+mbd-run -V "$V" -r sym.rgrd --start 0 -t 0.6 --dt-out 0.0002 --rtol 1e-6 \
+    --atol 1e-8 -c 'fl_shock_f,fl_shock_length' -o shock.csv
+mbd-run -V "$V" -r cleat.rgrd --start 7 -t 0.6 --dt-out 0.0002 --rtol 1e-6 \
+    --atol 1e-8 -c 'fl_shock_f,fl_shock_length' -o shock2.csv
+r=$(py "
+def law(v, cc, cr, w=0.05):
+    if v <= -w: return cc * v
+    if v >= w: return cr * v
+    u = v / w
+    return v * (cc + (cr - cc) * (0.5 + (3 * u - u ** 3) / 4))
+k = 175.12677
+ms, bump = (71.50 * k, 128.25 * k), (33.67 * k, 343.00 * k)
+worst = {}; n = {}; lines = 0; ramp = 0; nr = 0
+for f in ('shock.csv', 'shock2.csv'):
+    d = rd(f); t, F, L = d['t'], d['fl_shock_f'], d['fl_shock_length']
+    for i in range(1, len(t) - 1):
+        v = (L[i + 1] - L[i - 1]) / (t[i + 1] - t[i - 1])
+        if abs(v) > 0.2:
+            continue
+        if 0.4187 < L[i] < 0.4236:
+            a, b = law(v, *ms), law(v, *bump)
+            ramp = max(ramp, max(min(a, b) - F[i], F[i] - max(a, b)))
+            nr += 1
+        zone = 'mid' if 0.3242 < L[i] < 0.4185 else 'bump' if L[i] > 0.4238 else None
+        if zone is None:
+            continue
+        cc, cr = ms if zone == 'mid' else bump
+        worst[zone] = max(worst.get(zone, 0), abs(F[i] - law(v, cc, cr)))
+        n[zone] = n.get(zone, 0) + 1
+        lines = max(lines, abs(F[i] - (cr if v > 0 else cc) * v))
+print('%.3g %d %.3g %d %.3g %.3g %d' % (worst.get('mid', 1e9), n.get('mid', 0), worst.get('bump', 1e9),
+    n.get('bump', 0), lines, ramp, nr))")
+set -- $r
+check "shock map: midstroke force = the rounded rates within 2 N ($1 N over $2 rows below 0.2 m/s)" \
+    py "exit(0 if $1 < 2 and $2 > 100 else 1)"
+check "shock map: beyond the rebound bump, the bump rates within 2 N ($3 N over $4 rows; the unrounded lines: $5 N)" \
+    py "exit(0 if $3 < 2 and $4 > 5 and $5 > 30 else 1)"
+check "shock map: in the rebound ramp between the two plateaus' forces within 2 N ($6 N outside over $7 rows)" \
+    py "exit(0 if $6 < 2 and $7 > 5 else 1)"
+
 for tire in enveloping point; do
 	mbd-run -V "$V" -r cleat.rgrd --start 9 --speed 5 -t 0.45 --dt-out 0.001 \
 	    --set tire.contact=$tire -c 'fl_wheel.x,fl_tire_heff,fl_tire_fz' \
@@ -341,6 +428,29 @@ expect 1 "key 'front.lca.inertia': no mass distribution has this inertia: its pr
 expect 1 "key 'chassis.inertia': no mass distribution" \
     "an impossible chassis inertia (with products) is refused" \
     mbd-run -V "$V" --flat -t 0.1 --set "chassis.inertia=1000 3000 3500 0 1500 0"
+# malformed shock maps, named by file:line:key
+sed 's/^\(shock.map.length = 0.273304 0.278384\) 0.283464/\1 0.278384/' "$V" > badmap1.ini
+expect 1 "badmap1.ini:[0-9]+: key 'front.shock.map.length': not increasing \(0.278384 then 0.278384, numbers 2 and 3\)" \
+    "a shock map's lengths not increasing" mbd-run -V badmap1.ini --flat -t 0.1 -o never.csv
+sed 's/^shock.map.velocity = -0.666667 -0.333333 0 /shock.map.velocity = -0.666667 0 -0.333333 /' "$V" > badmap2.ini
+expect 1 "badmap2.ini:[0-9]+: key 'front.shock.map.velocity': not increasing" \
+    "a shock map's velocities not increasing" mbd-run -V badmap2.ini --flat -t 0.1
+sed 's/^\(shock.map.force = .*\) 40045.7$/\1/' "$V" > badmap3.ini
+expect 1 "badmap3.ini:[0-9]+: key 'front.shock.map.force': 74 tensions, expected 5 velocities x 15 lengths = 75" \
+    "a shock map's size not velocities x lengths" mbd-run -V badmap3.ini --flat -t 0.1
+expect 1 "hmmwv.ini:[0-9]+: key 'rear.shock.map.force': 75 tensions, expected 4 velocities x 15 lengths = 60" \
+    "a --set map velocity list of the wrong size" \
+    mbd-run -V "$V" --flat -t 0.1 --set "rear.shock.map.velocity=-1 0 1 2"
+expect 1 "key 'front.shock.rebound': the shock has a map" \
+    "a shock's rates and map together" mbd-run -V "$V" --flat -t 0.1 --set front.shock.rebound=1000
+grep -v '^shock.map.velocity' "$V" > badmap4.ini
+expect 1 "missing key 'front.shock.map.velocity'" "a shock map without its velocities" \
+    mbd-run -V badmap4.ini --flat -t 0.1
+grep -v '^shock.map' "$V" > badmap5.ini
+expect 1 "missing key 'front.shock.compression' \(or a map" "a shock with neither rates nor a map" \
+    mbd-run -V badmap5.ini --flat -t 0.1
+expect 1 "key 'front.shock.map.length': more than 64 numbers" "a map's lengths beyond the table size" \
+    mbd-run -V "$V" --flat -t 0.1 --set "front.shock.map.length=$(seq -s ' ' 1 65)"
 expect 2 "-m and -V exclude" "-m and -V together" \
     mbd-run -V "$V" -m "$TOP/samples/mechanisms/pendulum.ini"
 expect 2 "exclude" "-r and --flat together" mbd-run -V "$V" -r sym.rgrd --flat
