@@ -25,7 +25,8 @@
 # factor 1.37 s / wall and / CPU.  The machine is shared with other
 # work: the CPU column and the instruction counts (callgrind, enveloping
 # tire, when valgrind is installed) are the figures to compare.  Then the
-# equilibrium by the old 1.5 s settle on the Belgian road, the accuracy
+# shocks' rates instead of their maps (belgian, smooth: the map's cost),
+# the equilibrium by the old 1.5 s settle on the Belgian road, the accuracy
 # (LCA bushing loads against a run at tolerances / 100 on the same road,
 # RMS of the difference over RMS of the load, worst of 24), and a perf
 # profile of the Belgian run (where the time goes) when perf is there.
@@ -101,6 +102,21 @@ for road in bench belgian smooth; do
 		    "$(awk -v t=${r#* } -v T=$T 'BEGIN { printf "%.1f", T / t }')"
 	done
 done
+# the shocks' midstroke rates instead of their maps (hmmwv.ini before
+# issue 15: Chrono's HMMWV_ShockForce without its hydraulic bumps, the
+# corner rounded by the rates' tanh): what the map costs
+awk '/^shock.map.length/ { n++; if (n == 1) print "shock.compression = 12521.5641\nshock.rebound = 22460.0083"
+	else print "shock.compression = 14535.5219\nshock.rebound = 35025.354"; next }
+    /^shock.map/ { next } { print }' "$V" > rates.ini
+for road in belgian smooth; do
+	for v in map rates; do
+		[ $v = map ] && f=$V || f=rates.ini
+		r=$(best -V "$f" $(args $road) --distance 13.7)
+		echo "$road, enveloping, shock $v: cpu ${r#* } s, $(meta out.csv steps) steps," \
+		    "$(meta out.csv residual_evals) residuals, $(meta out.csv jacobian_evals) Jacobians," \
+		    "$(meta out.csv error_test_failures) error-test failures"
+	done
+done
 r=$(best -V "$V" $(args belgian) --distance 13.7 --set run.equilibrium=settle)
 echo "belgian, the 1.5 s settle instead of the statics: wall ${r% *} s, cpu ${r#* } s," \
     "$(meta out.csv steps) steps, $(meta out.csv jacobian_evals) Jacobians," \
@@ -110,13 +126,16 @@ echo "belgian, start-up + statics + 1 ms: wall ${r% *} s, cpu ${r#* } s" \
     "($(meta out.csv statics_iterations) Newton iterations)"
 
 # --- accuracy ---------------------------------------------------------------
-for road in bench belgian smooth; do
-	"$BIN/mbd-run" -V "$V" $(args $road) --distance 13.7 -c '*_lca_*_f?' -o a.csv
-	"$BIN/mbd-run" -V "$V" $(args $road) --distance 13.7 -c '*_lca_*_f?' \
+for road in bench belgian smooth rates:belgian rates:smooth; do
+	f=$V
+	case $road in rates:*) f=rates.ini road=${road#rates:} ;; esac
+	"$BIN/mbd-run" -V "$f" $(args $road) --distance 13.7 -c '*_lca_*_f?' -o a.csv
+	"$BIN/mbd-run" -V "$f" $(args $road) --distance 13.7 -c '*_lca_*_f?' \
 	    --rtol 1e-6 --atol 1e-8 -o b.csv
+	[ "$f" = "$V" ] || road="$road (shock rates)"
 	grep -v '^#' a.csv > a.txt
 	grep -v '^#' b.csv > b.txt
-	awk -F, -v road=$road 'FNR == 1 { f++; next }
+	awk -F, -v road="$road" 'FNR == 1 { f++; next }
 	    f == 1 { for (i = 2; i <= NF; i++) a[FNR, i] = $i; n = NF; next }
 	    { for (i = 2; i <= NF; i++) { d = a[FNR, i] - $i; s[i] += d * d; r[i] += $i * $i } }
 	    END { m = 0; for (i = 2; i <= n; i++) { q = sqrt(s[i] / r[i]); if (q > m) m = q }
@@ -125,9 +144,12 @@ done
 
 # --- instructions and profile -------------------------------------------------
 if command -v valgrind > /dev/null; then
-	for road in bench belgian smooth; do
+	for road in bench belgian smooth rates:belgian rates:smooth; do
+		f=$V
+		case $road in rates:*) f=rates.ini road=${road#rates:} ;; esac
 		valgrind --tool=callgrind --callgrind-out-file=cg.out "$BIN/mbd-run" \
-		    -V "$V" $(args $road) --distance 13.7 -o /dev/null 2> cg.log
+		    -V "$f" $(args $road) --distance 13.7 -o /dev/null 2> cg.log
+		[ "$f" = "$V" ] || road="$road (shock rates)"
 		echo "$road: $(sed -n 's/.*Collected : //p' cg.log) instructions (callgrind, whole process)"
 	done
 fi
