@@ -7,6 +7,7 @@
 #include "mbd_int.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 void
 mbd_A_to_quat(double *p, const double *A)
@@ -102,6 +103,60 @@ mbd_rot_log(double *th, const double *R)
 		return;
 	}
 	v3_scale(th, ang / vn, p + 1);
+}
+
+/* Inertias are written to 4-6 significant digits: a plate (I3 = I1 + I2
+ * exactly) rounded to 5 digits can miss the triangle inequality by 1e-5
+ * of its trace. */
+#define MBD_INERTIA_SLACK 1e-5
+
+/* The eigenvalues of the symmetric 3 x 3 A, ascending, by the
+ * trigonometric solution of the characteristic cubic (Smith, "Eigenvalues
+ * of a symmetric 3 x 3 matrix", CACM 4(4), 1961). */
+static void
+sym3_eig(const double *A, double *ev)
+{
+	double p1 = A[1] * A[1] + A[2] * A[2] + A[5] * A[5];
+	double q = (A[0] + A[4] + A[8]) / 3, p2, p, B[9], r, phi, t;
+	int i, j;
+
+	p2 = (A[0] - q) * (A[0] - q) + (A[4] - q) * (A[4] - q) +
+	    (A[8] - q) * (A[8] - q) + 2 * p1;
+	p = sqrt(p2 / 6);
+	if (!(p > 0)) {
+		ev[0] = ev[1] = ev[2] = q;
+		return;
+	}
+	for (i = 0; i < 9; i++)
+		B[i] = (A[i] - (i % 4 == 0 ? q : 0)) / p;
+	r = (B[0] * (B[4] * B[8] - B[5] * B[7]) -
+	    B[1] * (B[3] * B[8] - B[5] * B[6]) +
+	    B[2] * (B[3] * B[7] - B[4] * B[6])) / 2;
+	phi = r <= -1 ? MBD_PI / 3 : r >= 1 ? 0 : acos(r) / 3;
+	ev[2] = q + 2 * p * cos(phi);
+	ev[0] = q + 2 * p * cos(phi + 2 * MBD_PI / 3);
+	ev[1] = 3 * q - ev[0] - ev[2];
+	for (i = 0; i < 2; i++)     /* round-off can swap neighbours */
+		for (j = 0; j < 2 - i; j++)
+			if (ev[j] > ev[j + 1]) {
+				t = ev[j];
+				ev[j] = ev[j + 1];
+				ev[j + 1] = t;
+			}
+}
+
+int
+mbd_inertia_check(const double *J, double *ev)
+{
+	double e[3], tr;
+
+	sym3_eig(J, e);
+	if (ev)
+		memcpy(ev, e, sizeof e);
+	tr = e[0] + e[1] + e[2];
+	if (!(e[0] > 0) || !(e[2] <= e[0] + e[1] + MBD_INERTIA_SLACK * tr))
+		return -1;
+	return 0;
 }
 
 /* ---- curves -------------------------------------------------------------- */
@@ -340,5 +395,102 @@ mbd_fn_integral(const mbd_fn *f, double x)
 		return curve_cum(f->cv, x) - curve_cum(f->cv, 0.0);
 	default:
 		return 0;
+	}
+}
+
+/* ---- tension maps ------------------------------------------------------- */
+
+void
+mbd_map_free(mbd_map *m)
+{
+	int k;
+
+	if (!m)
+		return;
+	for (k = 0; m->row && k < m->nv; k++) {
+		free(m->row[k].name);
+		free(m->row[k].x);
+		free(m->row[k].y);
+		free(m->row[k].d);
+		free(m->row[k].cum);
+	}
+	free(m->row);
+	free(m->v);
+	free(m);
+}
+
+/* The rounding half-width at interior rate knot j. */
+static double
+map_r(const mbd_map *m, int j)
+{
+	double r = m->round;
+
+	r = fmin(r, 0.5 * (m->v[j] - m->v[j - 1]));
+	return fmin(r, 0.5 * (m->v[j + 1] - m->v[j]));
+}
+
+void
+mbd_map_eval(const mbd_map *m, double l, double v, double out[3])
+{
+	double g[3][3], sl, sr, sl1, sr1, hl, hr, a, r;
+	int k, j, lo, hi, mid;
+
+	if (m->nv == 1) {
+		curve_eval(&m->row[0], l, g[0]);
+		out[0] = g[0][0];
+		out[1] = g[0][1];
+		out[2] = 0;
+		return;
+	}
+	/* k: v[k] <= v < v[k+1], clamped to [0, nv-2] */
+	lo = 0;
+	hi = m->nv - 1;
+	while (hi - lo > 1) {
+		mid = (lo + hi) / 2;
+		if (v < m->v[mid])
+			hi = mid;
+		else
+			lo = mid;
+	}
+	k = lo;
+	j = -1;
+	if (k >= 1 && v - m->v[k] < map_r(m, k))
+		j = k;
+	else if (k + 1 <= m->nv - 2 && m->v[k + 1] - v < map_r(m, k + 1))
+		j = k + 1;
+	if (j < 0) {
+		double t = (v - m->v[k]) / (m->v[k + 1] - m->v[k]);
+		curve_eval(&m->row[k], l, g[0]);
+		curve_eval(&m->row[k + 1], l, g[1]);
+		out[0] = g[0][0] + t * (g[1][0] - g[0][0]);
+		out[1] = g[0][1] + t * (g[1][1] - g[0][1]);
+		out[2] = (g[1][0] - g[0][0]) / (m->v[k + 1] - m->v[k]);
+		return;
+	}
+	/* the corner at v_j: with x = v - v_j, u = x / r, the left line
+	 * G_j + sl x plus (sr - sl) rho(x), rho(x) = x s(u), s(u) = 1/2 +
+	 * (3u - u^3)/4 the smoothstep from 0 at u = -1 to 1 at u = 1 (zero
+	 * slope at both): rho meets 0 and x with their slopes at x = -+r,
+	 * so T is C1 and keeps the row's value at v_j (T(l, 0) = 0 for a
+	 * damper: no force at rest), and T / x lies between sl and sr (a
+	 * damper whose rates are positive stays dissipative: T v > 0);
+	 * rho' = 1/2 + 3u/2 - u^3.  Linear in the rows G, so d/dl is the
+	 * same in G' */
+	r = map_r(m, j);
+	for (k = 0; k < 3; k++)
+		curve_eval(&m->row[j - 1 + k], l, g[k]);
+	hl = m->v[j] - m->v[j - 1];
+	hr = m->v[j + 1] - m->v[j];
+	sl = (g[1][0] - g[0][0]) / hl;
+	sr = (g[2][0] - g[1][0]) / hr;
+	sl1 = (g[1][1] - g[0][1]) / hl;
+	sr1 = (g[2][1] - g[1][1]) / hr;
+	a = v - m->v[j];
+	{
+		double u = a / r, rho = a * (0.5 + 0.25 * u * (3 - u * u)),
+		    drho = 0.5 + u * (1.5 - u * u);
+		out[0] = g[1][0] + sl * a + (sr - sl) * rho;
+		out[1] = g[1][1] + sl1 * a + (sr1 - sl1) * rho;
+		out[2] = sl + (sr - sl) * drho;
 	}
 }
