@@ -186,6 +186,7 @@ model se scat.csv > sse.grf
 printf '%-34s %7s %7s %7s\n' case wall_s cpu_s rss_MB
 one "mile 2x5 cm, paper layout, fft se" -m pse.grf -R 0/1609.344/0/4 -I 0.02/0.05 --method fft -o road.rgrd
 one "mile 2x5 cm, paper layout, stream ou" -m pou.grf -R 0/1609.344/0/4 -I 0.02/0.05 --method stream -o road.rgrd
+one "mile 2x5 cm, paper layout, fft ou" -m pou.grf -R 0/1609.344/0/4 -I 0.02/0.05 --method fft -o road.rgrd
 one "mile 1x2 cm (32 M), stream ou" -m pou.grf -R 0/1609.344/0/4 -I 0.01/0.02 --method stream -o road.rgrd
 one "35x3.2 m 2x5 cm, paper, fft se" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05 -o road.rgrd
 one "35x3.2 m 2x5 cm, paper, --mean --std" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05 --mean --std -o road.rgrd

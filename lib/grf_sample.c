@@ -163,6 +163,18 @@ struct grf_sampler {
 	int off;
 	int interp[2];        /* axis interpolated (else data on nodes) */
 	int rows;             /* sep: the data's y as extra cross-track rows */
+	/* bridge: a kernel Markov along x (ou; a 1-D matern12) takes the
+	 * data's x by its exact bridge between the two lattice nodes around
+	 * each datum (setup_bridge) instead of the interpolant */
+	int bridge;
+	size_t *bj;           /* n: the datum's left node (lattice cells) */
+	double *bw;           /* n x 2: the weights of nodes bj, bj + 1 */
+	size_t nblk;          /* cells holding data between their nodes */
+	size_t *bstart;       /* nblk + 1: each cell's data in bperm */
+	size_t *bperm;        /* the data of each cell, cell by cell */
+	double *bfac;         /* each cell's factor F (F F^T = C), sz x sz */
+	size_t *bfoff;        /* nblk: F's offset in bfac */
+	const char *offhow;   /* how the draw reaches the data */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
 	size_t nyd;           /* the data's distinct rows */
 	size_t *drow;         /* n: datum's row */
@@ -924,6 +936,9 @@ distinct_y(const grf_sampler *s)
  * cross-track factor (s->rows).  Fills s->tx, s->ty (lattice cells from
  * the lattice's first node), s->drow, s->rowy, s->nyd.  Returns 0, 1
  * when no refinement meets the goal (why into msg), or an error. */
+static int markov_x(const grf_sampler *s);
+static int setup_bridge(grf_sampler *s, rq_err *e);
+
 static int
 lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 {
@@ -940,6 +955,10 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 			continue;
 		}
 		exact[d] = 0;
+		if (d == 0 && markov_x(s)) {   /* the x bridge */
+			s->bridge = 1;
+			continue;
+		}
 		if (d == 1 && grf_kernel_separable(s->k.kind) &&
 		    s->g.ny <= FFT_SEP_MAX_NY && distinct_y(s) <=
 		    FFT_SEP_MAX_NY) {
@@ -959,7 +978,7 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	}
 	s->rx = r[0];
 	s->ry = r[1];
-	s->interp[0] = !exact[0];
+	s->interp[0] = !exact[0] && !s->bridge;
 	s->interp[1] = s->dim == 2 && !exact[1] && !s->rows;
 	for (d = 0; d < s->dim; d++)
 		if (d == 1 && s->rows)
@@ -1003,6 +1022,14 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 		if (!(s->rowy[j] == nearbyint(s->rowy[j]) && s->rowy[j] >= 0 &&
 		    s->rowy[j] < (double)s->cny))
 			s->q++;
+	s->offhow = s->bridge ? (s->interp[1] ? "x by the kernel's Markov "
+	    "bridge, y by the draw's interpolant" : "the kernel's Markov "
+	    "bridge along x, exact") : "the draw's interpolant";
+	if (s->bridge) {
+		int rc = setup_bridge(s, e);
+		if (rc)
+			return rc;
+	}
 	return 0;
 }
 
@@ -1180,6 +1207,178 @@ line_eval(const double *G, size_t m, double t, int full)
 	return v;
 }
 
+/* A kernel Markov along x: ou (a product of exponentials, any
+ * dimension) and, on a profile, matern12 (the same exponential). */
+static int
+markov_x(const grf_sampler *s)
+{
+	return s->k.kind == GRF_OU || (s->dim == 1 && s->k.kind == GRF_M12);
+}
+
+/* The unit-variance kernel along x at lag u (markov_x kernels). */
+static double
+bridge_k(const grf_sampler *s, double u)
+{
+	double zero = 0;
+
+	if (s->dim == 1)
+		return grf_kernel_eval(&s->k, &u, &zero, NULL) / s->k.sigma2;
+	return grf_kernel_factor(&s->k, 0, u, NULL);
+}
+
+/* The x bridge (s->bridge).  For a kernel Markov along x the field at
+ * a datum (x, y_r) given the whole lattice (the grid's rows and the
+ * data's rows at the lattice's x) is, exactly, its kriging from the two
+ * nodes a = x_j, b = x_(j+1) of its own row around it: weights w = K2^-1
+ * k(x), K2 = [1 rho; rho 1], rho = k(h), k(x) = (k(x - a), k(b - x));
+ * the residuals are independent between cells (the Markov property)
+ * and within a cell have covariance sigma2 k_y(y_r - y_r')
+ * (k(x - x') - k(x)^T K2^-1 k(x')) (for a separable kernel the whole
+ * lattice's weights are the tensor product of the axes'; on a row of
+ * the lattice, y's are delta).  setup_bridge computes the weights and,
+ * per cell, a factor F of that covariance (its eigenpairs, negative
+ * round-off taken as 0); draw_fft adds F xi, xi_i from GRF_NOISE_BRIDGE
+ * + i.  Cost O(n) weights and O(sum sz^3) factors at set-up, O(n mx)
+ * (two lattice values per datum from the row's spectrum) and O(sum
+ * sz^2) per realization. */
+static int
+setup_bridge(grf_sampler *s, rq_err *e)
+{
+	size_t n = s->n, i, a, b, k, nf = 0, maxsz = 0;
+	double h = s->ldx, rho = bridge_k(s, h), det = 1 - rho * rho;
+	double *C = NULL, *ev = NULL;
+	size_t *key = NULL;
+	int rc = RQ_OK;
+
+	s->bj = malloc(n * sizeof *s->bj);
+	s->bw = malloc(2 * n * sizeof *s->bw);
+	s->bperm = malloc(n * sizeof *s->bperm);
+	s->bstart = malloc((n + 1) * sizeof *s->bstart);
+	s->bfoff = malloc((n + 1) * sizeof *s->bfoff);
+	key = malloc(n * sizeof *key);
+	if (!s->bj || !s->bw || !s->bperm || !s->bstart || !s->bfoff || !key) {
+		free(key);
+		return oom(e);
+	}
+	if (!(det > 0)) {
+		free(key);
+		return rq_err_set(e, RQ_ECOMPUTE, "fft: the lattice's neighbour "
+		    "correlation %.17g along x leaves no bridge", rho);
+	}
+	for (i = 0; i < n; i++) {
+		double t = s->tx[i], j = floor(t), fr = t - j;
+		double ka, kb;
+		s->bj[i] = (size_t)j;
+		if (fr == 0) {     /* on a node: the node itself */
+			s->bw[2 * i] = 1;
+			s->bw[2 * i + 1] = 0;
+			key[i] = (size_t)-1;
+			continue;
+		}
+		ka = bridge_k(s, fr * h);
+		kb = bridge_k(s, (1 - fr) * h);
+		s->bw[2 * i] = (ka - rho * kb) / det;
+		s->bw[2 * i + 1] = (kb - rho * ka) / det;
+		key[i] = s->bj[i];
+	}
+	/* the data between nodes, grouped by cell (stable: by datum within) */
+	for (i = 0, k = 0; i < n; i++)
+		if (key[i] != (size_t)-1)
+			s->bperm[k++] = i;
+	for (a = 1; a < k; a++) {      /* insertion sort by cell, stable */
+		size_t v = s->bperm[a];
+		for (b = a; b > 0 && key[s->bperm[b - 1]] > key[v]; b--)
+			s->bperm[b] = s->bperm[b - 1];
+		s->bperm[b] = v;
+	}
+	s->nblk = 0;
+	for (a = 0; a < k; a = b) {
+		for (b = a + 1; b < k && key[s->bperm[b]] == key[s->bperm[a]];
+		    b++)
+			;
+		s->bstart[s->nblk] = a;
+		s->bfoff[s->nblk] = nf;
+		nf += (b - a) * (b - a);
+		if (b - a > maxsz)
+			maxsz = b - a;
+		s->nblk++;
+	}
+	s->bstart[s->nblk] = k;
+	s->bfac = malloc((nf ? nf : 1) * sizeof *s->bfac);
+	C = malloc((maxsz ? maxsz * maxsz : 1) * sizeof *C);
+	ev = malloc((maxsz ? maxsz : 1) * sizeof *ev);
+	if (!s->bfac || !C || !ev) {
+		rc = oom(e);
+		goto out;
+	}
+	for (k = 0; k < s->nblk; k++) {
+		size_t p0 = s->bstart[k], sz = s->bstart[k + 1] - p0, c;
+		double *F = s->bfac + s->bfoff[k];
+		for (a = 0; a < sz; a++)
+			for (b = 0; b <= a; b++) {
+				size_t u = s->bperm[p0 + a], v = s->bperm[p0 + b];
+				double fu = s->tx[u] - floor(s->tx[u]);
+				double fv = s->tx[v] - floor(s->tx[v]);
+				double ku[2] = { bridge_k(s, fu * h),
+				    bridge_k(s, (1 - fu) * h) };
+				/* k(u - v) - ku^T K2^-1 kv, K2^-1 kv = w_v */
+				double cx = bridge_k(s, (fu - fv) * h) -
+				    ku[0] * s->bw[2 * v] - ku[1] * s->bw[2 * v + 1];
+				double ky = s->dim == 2 ? grf_kernel_factor(&s->k,
+				    1, (s->rowy[s->drow[u]] - s->rowy[s->drow[v]]) *
+				    s->ldy, NULL) : 1;
+				C[a + b * sz] = C[b + a * sz] = s->k.sigma2 * ky *
+				    cx;
+			}
+		if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'L', (lapack_int)sz, C,
+		    (lapack_int)sz, ev) != 0) {
+			rc = rq_err_set(e, RQ_ECOMPUTE, "fft: a bridge's "
+			    "covariance could not be diagonalised");
+			goto out;
+		}
+		for (c = 0; c < sz; c++) {
+			double r = ev[c] > 0 ? sqrt(ev[c]) : 0;
+			for (a = 0; a < sz; a++)
+				F[a + c * sz] = C[a + c * sz] * r;
+		}
+	}
+out:
+	free(key);
+	free(C);
+	free(ev);
+	return rc;
+}
+
+/* The bridge at datum i from its row's spectrum G (off_data). */
+static double
+bridge_eval(const grf_sampler *s, const double *G, size_t i, int full)
+{
+	double j = (double)s->bj[i];
+	double v = s->bw[2 * i] * line_eval(G, s->mx, j, full);
+
+	if (s->bw[2 * i + 1] != 0)
+		v += s->bw[2 * i + 1] * line_eval(G, s->mx, j + 1, full);
+	return v;
+}
+
+/* zd += the bridges' residuals, cell by cell (setup_bridge). */
+static void
+bridge_noise(const grf_sampler *s, double *zd, uint64_t seed, uint64_t index)
+{
+	size_t k, a, b;
+
+	for (k = 0; k < s->nblk; k++) {
+		size_t p0 = s->bstart[k], sz = s->bstart[k + 1] - p0;
+		const double *F = s->bfac + s->bfoff[k];
+		for (b = 0; b < sz; b++) {
+			double xi = rng_normal_at(seed, index, GRF_NOISE_BRIDGE +
+			    s->bperm[p0 + b]);
+			for (a = 0; a < sz; a++)
+				zd[s->bperm[p0 + a]] += F[a + b * sz] * xi;
+		}
+	}
+}
+
 /* The prior draw at the data from the scaled spectrum C (before the
  * inverse transform) into zd: per data row, the row's spectrum along x
  * (sep: the rows' combination of the columns; 2-D: folded over y at
@@ -1232,7 +1431,8 @@ off_data(const grf_sampler *s, const fftw_complex *C, double *G, double *zd)
 		}
 		for (i = 0; i < s->n; i++)
 			if (s->drow[i] == r)
-				zd[i] = line_eval(G, mx, s->tx[i], !s->sep &&
+				zd[i] = s->bridge ? bridge_eval(s, G, i, !s->sep &&
+				    s->my > 1) : line_eval(G, mx, s->tx[i], !s->sep &&
 				    s->my > 1);
 	}
 }
@@ -2305,6 +2505,8 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 		fft_scale(s, w->C, 1);
 	if (s->off) {  /* the draw at the data, from its spectrum */
 		off_data(s, w->C, w->G, w->zd);
+		if (s->bridge)
+			bridge_noise(s, w->zd, seed, index);
 		for (i = 0; i < n; i++)
 			w->zd[i] += sn * rng_normal_at(seed, index,
 			    GRF_NOISE_DATA + i);
@@ -2751,9 +2953,9 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    "--max-mem" : "");
 		else if (rc == RQ_OK && s->off)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
-			    "data off the lattice (the draw's interpolant, error "
-			    "bound %.2g sigma2), lattice refined %s, circulant "
-			    "embedding %zu x %zu%s", s->bound, s->rstr, s->mx,
+			    "data off the lattice (%s, error bound %.2g sigma2), "
+			    "lattice refined %s, circulant embedding %zu x %zu%s",
+			    s->offhow, s->bound, s->rstr, s->mx,
 			    s->my, s->clipped > 0 ? ", clipped" : "");
 		else if (rc == RQ_OK && s->rx == 1 && s->ry == 1)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
@@ -2790,9 +2992,8 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			char on[160] = "";
 			if (s->off)
 				snprintf(on, sizeof on, " with the data off the "
-				    "lattice (the draw's interpolant, error bound "
-				    "%.2g sigma2; lattice refined %s)", s->bound,
-				    s->rstr);
+				    "lattice (%s, error bound %.2g sigma2; lattice "
+				    "refined %s)", s->offhow, s->bound, s->rstr);
 			else if (s->rx > 1 || s->ry > 1)
 				snprintf(on, sizeof on, " with the data on the "
 				    "lattice refined %s", s->rstr);
@@ -2864,6 +3065,12 @@ grf_sampler_free(grf_sampler *s)
 	free(s->drow);
 	free(s->rowy);
 	free(s->Crow);
+	free(s->bj);
+	free(s->bw);
+	free(s->bstart);
+	free(s->bperm);
+	free(s->bfac);
+	free(s->bfoff);
 	xf_free(s);
 	if (s->fwd)
 		fftw_destroy_plan(s->fwd);
@@ -2915,7 +3122,7 @@ grf_sampler_meta(const grf_sampler *s, kv_list *meta, rq_err *e)
 			return rc;
 		if (s->off && (rc = kv_setf(meta, e, "conditioning_error_bound",
 		    "covariance %.2g sigma2, mean %.2g sigma (data off the "
-		    "lattice: the draw's interpolant)", s->bound, s->mean_err)))
+		    "lattice: %s)", s->bound, s->mean_err, s->offhow)))
 			return rc;
 	} else if (s->jitter_p > 0 && (rc = kv_setf(meta, e, "jitter",
 	    "%.3g", s->jitter_p)))

@@ -68,12 +68,17 @@
  *           A separable kernel carries the data's lateral positions as
  *           extra rows of its cross-track factor instead (B = K_qy Ky^-1/2
  *           on fresh noise for the rest, (K_qq - B B^T)^1/2): exact in y.
+ *           A kernel Markov along x (ou; matern12 on a profile) is not
+ *           interpolated along x: the draw at a datum is its exact bridge
+ *           from the two lattice nodes around it on its row, plus a
+ *           residual independent between cells (setup_bridge).
  *           The kriging correction K_GD b (and the mean K_GD alpha) is
  *           then summed directly over each datum's reach (where the
  *           kernel exceeds a tolerance set so that the mean's truncation
  *           is below GRF_COND_TOL / 10 sigma).  Both bounds go into the
  *           frame's conditioning_error_bound.  Where no refinement meets
- *           the goal (ou, 2-D matern32), fft refuses naming the bound and
+ *           the goal (2-D matern12/32; ou's y across more than 512
+ *           lateral nodes), fft refuses naming the bound and
  *           auto takes stream or dense.  On-lattice data take the
  *           lattice route above, unchanged.
  *   stream  kernels Markov along x (ou in 1-D and 2-D, matern12/32/52 on
@@ -96,7 +101,9 @@
  * x frequency kx's cross-track circle (non-separable fft), drawn in the
  * frequency domain with the law of the x transform of white noise,
  * GRF_NOISE_SPEC + 2 (kx P + p) (real part) and + 1 (imaginary), p <
- * the circle's length - cny, P the longest such.  So an SE and an OU ensemble of one seed share
+ * the circle's length - cny, P the longest such; the x bridge's
+ * residual at datum i off the lattice (a kernel Markov along x: ou, a
+ * profile's matern12) GRF_NOISE_BRIDGE + i.  So an SE and an OU ensemble of one seed share
  * their noise run by run, and a realization depends only on (seed,
  * index).
  */
@@ -118,6 +125,7 @@
 #define GRF_NOISE_REFINE ((uint64_t)4 << 48)         /* + refined node */
 #define GRF_NOISE_ROWS ((uint64_t)5 << 48)           /* + row mx + ix */
 #define GRF_NOISE_SPEC ((uint64_t)6 << 48)           /* + 2 (kx P + p) */
+#define GRF_NOISE_BRIDGE ((uint64_t)7 << 48)         /* + data point */
 
 /* fft with data off the lattice: the bound on the error of the draw's
  * prior covariance at the data (|cov - k| / sigma2) and of the mean

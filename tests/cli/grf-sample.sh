@@ -110,7 +110,14 @@ for i in 0 1 2 3; do $S -m scat.grf $H -n 1 --index $i -s 6 >> s1.rgrd; done
 $S -m scat.grf $H -n 4 -s 6 -j 2 -o sj.rgrd
 check "off the lattice: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s s4.rgrd s1.rgrd && cmp -s s4.rgrd sj.rgrd"
 sed -e 's/kernel = se/kernel = ou/' scat.grf > scatou.grf
-expect 2 'aliasing error of .* sigma2 even on the lattice refined 1024 times, above its share .* of the goal of 1e-10 sigma2; use stream or dense' "ou off the lattice, --method fft: exit 2 naming the bound" $S -m scatou.grf $H --method fft
+check "ou off the lattice, --method fft: x by the kernel's Markov bridge, exact" sh -c "$S -v -m scatou.grf $H --method fft -o /dev/null 2>&1 | grep -q 'data off the lattice (the kernel.s Markov bridge along x, exact, error bound'"
+$S -m scatou.grf $H --mean --method fft | $R -f xyz | grep -v '^#' > omf.csv
+$S -m scatou.grf $H --mean --method stream | $R -f xyz | grep -v '^#' > oms.csv
+check "... its --mean (fft) = --mean (stream) to float precision (2e-7 relative)" sh -c "paste -d, omf.csv oms.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+$S -m scatou.grf $H --method fft -n 3 -s 6 -o o3.rgrd
+: > o1.rgrd
+for i in 0 1 2; do $S -m scatou.grf $H --method fft -n 1 --index $i -s 6 >> o1.rgrd; done
+check "... -n 3 = --index 0..2, byte for byte" cmp -s o3.rgrd o1.rgrd
 check "ou off the lattice: auto is stream" sh -c "$S -v -m scatou.grf $H -o /dev/null 2>&1 | grep -q 'method stream'"
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"

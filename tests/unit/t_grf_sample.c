@@ -957,7 +957,10 @@ model_off2(grf_model *m, grf_kind kind, grf_grid *g, int rows)
 	free(m->data.x);
 	free(m->data.y);
 	for (i = 0; i < n; i++) {
-		if (rows) {
+		if (rows == 2) {   /* three rows at each of three x */
+			x[2 * i] = -0.23 + 0.19 * (double)(i / 3);
+			x[2 * i + 1] = -0.5 + 0.3048 * (double)(i % 3);
+		} else if (rows) {
 			x[2 * i] = -0.2 + 0.19 * (double)i;
 			x[2 * i + 1] = -0.5 + 0.3048 * (double)(i % 3);
 		} else {
@@ -1037,6 +1040,18 @@ test_offlattice(void)
 		    GRF_METHOD_FFT, 1, 1 },
 		{ "1-D matern52, 40 m (std over the data in reach)", GRF_M52, 3,
 		    GRF_METHOD_FFT, 1, 1 },
+		/* ou (and a profile's matern12) under fft: the x bridge */
+		{ "2-D ou, scattered and outside", GRF_OU, 0, GRF_METHOD_FFT,
+		    1, 2 },
+		{ "2-D ou, the paper's rows in miniature", GRF_OU, 1,
+		    GRF_METHOD_FFT, 1, 2 },
+		{ "2-D ou, three rows at each x (a bridge cell of three)",
+		    GRF_OU, 5, GRF_METHOD_FFT, 1, 2 },
+		{ "1-D ou, off and outside", GRF_OU, 2, GRF_METHOD_FFT, 1, 2 },
+		{ "1-D matern12, off and outside", GRF_M12, 2, GRF_METHOD_FFT,
+		    1, 2 },
+		{ "1-D ou, 40 m (std over the data in reach)", GRF_OU, 3,
+		    GRF_METHOD_FFT, 1, 1 },
 		{ "2-D ou, scattered and outside", GRF_OU, 0,
 		    GRF_METHOD_STREAM, 1, 2 },
 		{ "2-D ou, the paper's rows in miniature", GRF_OU, 1,
@@ -1068,11 +1083,12 @@ test_offlattice(void)
 		grf_sampler *s;
 		char what[128];
 
-		if (c[k].layout >= 2)
+		if (c[k].layout >= 2 && c[k].layout <= 4)
 			model_off1(&m, c[k].kind, &g, c[k].layout >= 3 ? 66 :
 			    7, c[k].layout == 4);
 		else
-			model_off2(&m, c[k].kind, &g, c[k].layout);
+			model_off2(&m, c[k].kind, &g, c[k].layout == 5 ? 2 :
+			    c[k].layout);
 		for (d = 0; d < m.dim; d++)
 			m.par[1 + d] *= c[k].ell;
 		snprintf(what, sizeof what, "%s %s", grf_method_name(c[k].meth),
@@ -1176,11 +1192,16 @@ test_offlattice_refusals(void)
 	rq_err e;
 	int rc;
 
+	/* ou's x is its bridge; its y, beyond the 512 lateral nodes that
+	 * take the data's y as extra cross-track rows, would be the
+	 * interpolant's */
 	model_off2(&m, GRF_OU, &g, 0);
+	g.ny = 513;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
 	OK(rc == RQ_EARG && strstr(e.msg, "aliasing error") &&
-	    strstr(e.msg, "goal of 1e-10"), "ou off the lattice, fft: refused "
-	    "naming the bound (%s)", rc ? e.msg : "accepted");
+	    strstr(e.msg, "goal of 1e-10") && strstr(e.msg, "data's y"),
+	    "ou off the lattice across 513 lateral nodes, fft: refused naming "
+	    "the bound along y (%s)", rc ? e.msg : "accepted");
 	if (rc == RQ_OK)
 		grf_sampler_free(s);
 	o.method = GRF_METHOD_AUTO;
