@@ -85,11 +85,11 @@ awk -F, -v n=$runs '$1 == "se.ell_x" { e = $2 } $1 == "se.del_mean" { d = $2 } $
 # minus the OU mean, step by step (to rounding)
 awk -F, -v c=fl_lca_front_fz_mean 'FNR == 1 { f++; h = 0; r = 0 } /^#/ { next }
     !h { for (i = 1; i <= NF; i++) if ($i == c) k[f] = i; h = 1; next }
-    { v[f, ++r] = $k[f]; if (f == 3) { n++; d = v[1, r] - v[2, r] - $k[f]; s = v[1, r] < 0 ? -v[1, r] : v[1, r]
+    { v[f, ++r] = $k[f]; m[f] = r; if (f == 3) { n++; d = v[1, r] - v[2, r] - $k[f]; s = v[1, r] < 0 ? -v[1, r] : v[1, r]
       if (d < 0) d = -d; if (d > 1e-9 * (s + 1)) bad++ } }
-    END { exit !(n > 20 && !bad) }' $o/stats-se.csv $o/stats-ou.csv $o/stats-diff.csv &&
+    END { exit !(n >= 5 && n == m[1] && n == m[2] && !bad) }' $o/stats-se.csv $o/stats-ou.csv $o/stats-diff.csv &&
     ok "study: stats-diff's mean load = stats-se's - stats-ou's at every step (to 1e-9)" ||
-    notok "study: stats-diff's mean is not the difference of the means"
+    notok "study: stats-diff's mean is not the difference of the means (or the tables' steps differ)"
 mv out ref
 
 # 2. JOBS=2: the same bytes
