@@ -140,11 +140,13 @@ fuzz: $(addprefix $(O)/fuzz/,$(FUZZERS))
 # MEMCHECK_HEAVY natively (tests/cli/lib.sh): under valgrind their fits
 # and vehicle runs (man.sh: the man pages' EXAMPLES, real-size runs;
 # faults, readme, simbody-peer and study: the vehicle and grf-fit over
-# real roads; faults alone took 388 s) would take hours of CPU; every
-# program still runs under valgrind in the other scripts.
+# real roads; faults alone took 388 s; rgrd-peer: mile-long roads
+# through grf-sample and road-to-rgr, 726 s) would take hours of CPU;
+# every program still runs under valgrind in the other scripts (the
+# rgrd reader and writer in grf-sample, road-to-rgr and bad-input).
 # MEMCHECK_LIGHT=0 runs everything under valgrind.
 MEMCHECK_LIGHT ?= 1
-MEMCHECK_HEAVY = grf-fit mbd-vehicle man faults readme simbody-peer study
+MEMCHECK_HEAVY = grf-fit mbd-vehicle man faults readme simbody-peer study rgrd-peer
 VALGRIND = valgrind -q --error-exitcode=99 --leak-check=full \
            --errors-for-leak-kinds=definite --show-leak-kinds=definite
 memcheck: all unit man $(addprefix $(O)/bench/,$(BENCHES))
