@@ -18,12 +18,13 @@ cd "$TEST_TMP" || exit 1
 BB=$TOP/samples/roads/belgian_block.crg
 failed=0
 # make memcheck runs every program through valgrind (wrappers first on
-# PATH); with RQ_LIGHT=1 the scripts named in RQ_HEAVY run theirs natively
-# (RQ_NATIVE) to keep CI within its budget; the other scripts still run
-# every program under valgrind (bad-input.sh all five).
+# PATH and in RQ_BIN); with RQ_LIGHT=1 the scripts named in RQ_HEAVY run
+# theirs natively (RQ_NATIVE, on PATH and as RQ_BIN, which study.sh hands
+# to the study's Makefile) to keep CI within its budget; the other
+# scripts still run every program under valgrind (bad-input.sh all five).
 if [ "${RQ_LIGHT:-0}" = 1 ] && [ -n "${RQ_NATIVE:-}" ]; then
 	case " ${RQ_HEAVY:-} " in
-	*" $(basename "$0" .sh) "*) PATH=$RQ_NATIVE:$PATH ;;
+	*" $(basename "$0" .sh) "*) PATH=$RQ_NATIVE:$PATH RQ_BIN=$RQ_NATIVE ;;
 	esac
 fi
 
