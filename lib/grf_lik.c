@@ -22,6 +22,7 @@
 #include "grf_lik.h"
 
 #include <cblas.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <pthread.h>
@@ -68,6 +69,15 @@ struct grf_lik {
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
 	int threads;                  /* dense: threads inside an evaluation */
+	/* dense, stationary kernel, points on a lattice: offset classes
+	 * (see lattice_classes); ncls 0 when not used, ncls_found when
+	 * found */
+	size_t ncls, ncls_found;
+	int *lk;                      /* n x dim lattice indices */
+	size_t cstride[GRF_MAX_DIM];  /* class = sum_c |dk_c| cstride[c] */
+	double lh[GRF_MAX_DIM];       /* lattice spacing per coordinate */
+	double *cv, *cg, *cw;         /* values, gradients (ncls x np), W sums
+	                                 (PAR_BLOCKS x ncls) */
 };
 
 /* Threads inside one dense evaluation: the O(n^2) kernel loops (the
@@ -78,6 +88,24 @@ struct grf_lik {
  * the result has the same bits for any thread count.  The Fisher
  * information's products K^-1 dK_a and traces are split by parameter. */
 #define PAR_BLOCKS 16
+
+/* Lattice offset classes.  A stationary kernel depends on the offset
+ * x_i - x_j only, through |dx_c| (every kernel here is even in each
+ * coordinate).  When every coordinate's values lie on a lattice v0 + k h
+ * (a measured road: slices at fixed spacing, points every few cm), a
+ * pair's offset is (|dk_1| h_1, .., |dk_dim| h_dim), and the number of
+ * distinct offsets, prod_c (kmax_c + 1), is far below the n(n+1)/2
+ * pairs: the kernel and its gradient are computed once per offset class
+ * (a Matern K_nu and its nu derivative: four Bessel functions per class
+ * instead of per pair), and the gradient pass sums W = alpha alpha' -
+ * K^-1 per class.  A value is on the lattice when within LAT_TOL_ULP
+ * units of rounding of the coordinates' magnitude of v0 + k h: the
+ * offsets then differ from the computed differences by rounding only.
+ * Used when the classes number at most 1/LAT_MIN_GAIN of the pairs and
+ * at most LAT_MAXCLS (the W sums take PAR_BLOCKS x ncls doubles). */
+#define LAT_TOL_ULP 64.0
+#define LAT_MIN_GAIN 8
+#define LAT_MAXCLS 65536
 
 static int
 cmp_double(const void *a, const void *b)
@@ -162,6 +190,109 @@ no:
 	return 0;
 }
 
+/* Sets up the lattice offset classes of L (see LAT_TOL_ULP) when the
+ * points allow it; otherwise leaves ncls 0.  O(n log n). */
+static void
+lattice_classes(grf_lik *L)
+{
+	const grf_data *d = L->d;
+	size_t n = d->n, i, m, ncls = 1, npairs = n * (n + 1) / 2;
+	double *v;
+	int c, D = d->dim;
+
+	if (n < 2 || !(v = malloc(n * sizeof *v)))
+		return;
+	if (!(L->lk = malloc(n * (size_t)D * sizeof *L->lk)))
+		goto no;
+	for (c = 0; c < D; c++) {
+		double v0, g0 = INFINITY, h, tol, kl;
+		m = distinct(d, c, v);
+		v0 = v[0];
+		for (i = 1; i < m; i++)
+			if (v[i] - v[i - 1] < g0)
+				g0 = v[i] - v[i - 1];
+		tol = LAT_TOL_ULP * DBL_EPSILON * fmax(fabs(v0), fabs(v[m - 1]));
+		kl = m > 1 ? nearbyint((v[m - 1] - v0) / g0) : 0;
+		if (!(kl + 1 <= (double)LAT_MAXCLS / (double)ncls))
+			goto no;
+		h = kl > 0 ? (v[m - 1] - v0) / kl : 1;
+		for (i = 0; i < n; i++) {
+			double x = d->x[i * D + c], k = nearbyint((x - v0) / h);
+			if (!(fabs(x - (v0 + k * h)) <= tol))
+				goto no;
+			L->lk[i * D + c] = (int)k;
+		}
+		L->lh[c] = h;
+		L->cstride[c] = ncls;
+		ncls *= (size_t)kl + 1;
+	}
+	if (ncls > npairs / LAT_MIN_GAIN)
+		goto no;
+	if (!(L->cv = malloc(ncls * sizeof *L->cv)) ||
+	    !(L->cg = malloc(ncls * (size_t)L->k.np * sizeof *L->cg)) ||
+	    !(L->cw = malloc(ncls * PAR_BLOCKS * sizeof *L->cw)))
+		goto no;
+	L->ncls = L->ncls_found = ncls;
+	free(v);
+	return;
+no:
+	free(v);
+	free(L->lk);
+	free(L->cv);
+	free(L->cg);
+	free(L->cw);
+	L->lk = NULL;
+	L->cv = L->cg = L->cw = NULL;
+	L->ncls = L->ncls_found = 0;
+}
+
+size_t
+grf_lik_offset_classes(const grf_lik *L)
+{
+	return L->ncls;
+}
+
+size_t
+grf_lik_use_offset_classes(grf_lik *L, int on)
+{
+	L->ncls = on ? L->ncls_found : 0;
+	return L->ncls;
+}
+
+/* The offset class of the pair (i, j). */
+static size_t
+pair_class(const grf_lik *L, size_t i, size_t j)
+{
+	const int *a = L->lk + i * (size_t)L->d->dim;
+	const int *b = L->lk + j * (size_t)L->d->dim;
+	size_t cl = 0;
+	int c;
+
+	for (c = 0; c < L->d->dim; c++)
+		cl += (size_t)abs(a[c] - b[c]) * L->cstride[c];
+	return cl;
+}
+
+/* The kernel (and with grad its gradient) of every offset class. */
+static void
+class_tables(grf_lik *L, int grad)
+{
+	double off[GRF_MAX_DIM], zero[GRF_MAX_DIM] = { 0 };
+	size_t cl, r;
+	int c, D = L->d->dim, np = L->k.np;
+
+	for (cl = 0; cl < L->ncls; cl++) {
+		for (c = 0, r = cl; c < D; c++) {
+			size_t span = c + 1 < D ? L->cstride[c + 1] / L->cstride[c] :
+			    L->ncls / L->cstride[c];
+			off[c] = (double)(r % span) * L->lh[c];
+			r /= span;
+		}
+		L->cv[cl] = grf_kernel_eval(&L->k, off, zero, grad ?
+		    L->cg + cl * (size_t)np : NULL);
+	}
+}
+
 void
 grf_lik_free(grf_lik *L)
 {
@@ -196,6 +327,10 @@ grf_lik_free(grf_lik *L)
 	free(L->M);
 	free(L->Ht);
 	free(L->tmp);
+	free(L->lk);
+	free(L->cv);
+	free(L->cg);
+	free(L->cw);
 	free(L);
 }
 
@@ -256,6 +391,8 @@ grf_lik_new(grf_lik **out, const grf_data *d, grf_kind kind, grf_mean mean,
 			    "kernel, or fewer points", n,
 			    (double)n * n * 8 / (1 << 30));
 		}
+		if (grf_kernel_stationary(kind))
+			lattice_classes(L);
 		if (!(L->K = malloc(n * n * sizeof *L->K)) ||
 		    !(L->r = malloc(n * sizeof *L->r)) ||
 		    !(L->alpha = malloc(n * sizeof *L->alpha)) ||
@@ -363,9 +500,13 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 
 	for (j = j0; j < j1; j++) {
 		const double *xj = d->x + j * (size_t)d->dim;
-		for (i = j; i < n; i++)
-			L->K[i + n * j] = grf_kernel_eval(&L->k,
-			    d->x + i * (size_t)d->dim, xj, NULL);
+		if (L->ncls)
+			for (i = j; i < n; i++)
+				L->K[i + n * j] = L->cv[pair_class(L, i, j)];
+		else
+			for (i = j; i < n; i++)
+				L->K[i + n * j] = grf_kernel_eval(&L->k,
+				    d->x + i * (size_t)d->dim, xj, NULL);
 		L->K[j + n * j] += diag;
 	}
 }
@@ -374,14 +515,38 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
  * / 2 with W = alpha alpha' - K^-1 (K holds K^-1), keeping dK when the
  * Fisher information is wanted. */
 static void
-grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum)
+grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 {
 	const grf_data *d = L->d;
-	size_t n = d->n, i, j;
+	size_t n = d->n, i, j, cl;
 	int c, np = L->k.np;
 
 	for (c = 0; c < np; c++)
 		gsum[c] = 0;
+	if (L->ncls) {
+		/* W summed per offset class, then weighted by its gradient */
+		memset(wsum, 0, L->ncls * sizeof *wsum);
+		for (j = j0; j < j1; j++) {
+			wsum[0] += 0.5 * (L->alpha[j] * L->alpha[j] - L->K[j + n * j]);
+			for (i = j + 1; i < n; i++) {
+				cl = pair_class(L, i, j);
+				wsum[cl] += L->alpha[i] * L->alpha[j] - L->K[i + n * j];
+				if (L->dK)
+					for (c = 0; c < np; c++)
+						L->dK[(size_t)c * n * n + i + n * j] =
+						    L->dK[(size_t)c * n * n + j + n * i] =
+						    L->cg[cl * (size_t)np + c];
+			}
+			if (L->dK)
+				for (c = 0; c < np; c++)
+					L->dK[(size_t)c * n * n + j + n * j] = L->cg[c];
+		}
+		for (cl = 0; cl < L->ncls; cl++)
+			if (wsum[cl] != 0)
+				for (c = 0; c < np; c++)
+					gsum[c] += wsum[cl] * L->cg[cl * (size_t)np + c];
+		return;
+	}
 	for (j = j0; j < j1; j++) {
 		const double *xj = d->x + j * (size_t)d->dim;
 		for (i = j; i < n; i++) {
@@ -425,7 +590,8 @@ par_run(struct par_job *p, int t)
 		if (p->what == 0)
 			fill_cols(p->L, p->diag, p->cut[b], p->cut[b + 1]);
 		else
-			grad_cols(p->L, p->cut[b], p->cut[b + 1], p->part[b]);
+			grad_cols(p->L, p->cut[b], p->cut[b + 1], p->part[b],
+			    p->L->cw ? p->L->cw + (size_t)b * p->L->ncls : NULL);
 }
 
 struct par_arg {
@@ -505,6 +671,8 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	double scale = L->k.sigma2 + s2, jit = 0, logdet = 0, quad = 0;
 	int q = L->q, c, a, np = L->k.np;
 
+	if (L->ncls)
+		class_tables(L, 0);
 	for (;;) {
 		lapack_int info;
 		fill_dense(L, s2 + jit);
@@ -572,6 +740,8 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 		grad[c] = 0;
 	if (mask & ((1u << np) - 1)) {
 		struct par_job p;
+		if (L->ncls)
+			class_tables(L, 1);
 		p.what = 1;
 		par_exec(L, &p);
 		for (a = 0; a < PAR_BLOCKS; a++)

@@ -122,6 +122,19 @@ int grf_lik_loo(grf_lik *L, const double *theta, double *loo, rq_err *e);
 #define GRF_LIK_MAXTHREADS 16
 int grf_lik_set_threads(grf_lik *L, int threads);
 
+/* Dense path, stationary kernel: when every coordinate of the points lies
+ * on a lattice (values v0 + k h, as a measured road's slices and
+ * stations), the kernel and its gradient are computed once per distinct
+ * offset (|dk_1| h_1, .., |dk_dim| h_dim) instead of once per pair (see
+ * grf_lik.c).  grf_lik_offset_classes returns the number of such classes
+ * in use, 0 when the per-pair path is taken (scattered points, a
+ * non-stationary kernel, the Kronecker path, or too few pairs per
+ * class); grf_lik_use_offset_classes(L, 0) turns them off (1: on again,
+ * if found) and returns the number then in use.  The two paths agree to
+ * rounding. */
+size_t grf_lik_offset_classes(const grf_lik *L);
+size_t grf_lik_use_offset_classes(grf_lik *L, int on);
+
 /* The largest jitter (added variance) any evaluation needed, 0 if none. */
 double grf_lik_jitter(const grf_lik *L);
 

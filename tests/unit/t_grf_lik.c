@@ -4,9 +4,13 @@
  * Kronecker path against the dense path (log-likelihood and LOO, 1e-9
  * relative) on grid data; the dense log-likelihood against an explicit
  * 3-point computation; the closed-form LOO against brute-force
- * leave-one-out predictions; jitter on a singular covariance.
+ * leave-one-out predictions; jitter on a singular covariance; the
+ * dense path's lattice offset classes against its per-pair path (log
+ * L 1e-12 relative, gradient, Fisher information) and not taken off the
+ * lattice.
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -435,6 +439,127 @@ test_jitter(void)
 	grf_lik_free(L);
 }
 
+/* A measured road's layout: nx stations every 5 cm from x = 730 m on 3
+ * slices 1.2 m apart, the coordinates as a CSV reader sees them (printed
+ * with 6 decimals and parsed back), the points in shuffled order. */
+static grf_data
+make_lattice(size_t nx)
+{
+	size_t n = 3 * nx, k;
+	grf_data d = { n, 2, malloc(2 * n * sizeof(double)),
+		malloc(n * sizeof(double)) };
+
+	for (k = 0; k < n; k++) {
+		size_t p = (k * 7919) % n, i = p % nx, j = p / nx;
+		char buf[64];
+		snprintf(buf, sizeof buf, "%.6f", 730 + 0.05 * (double)i);
+		d.x[2 * k] = strtod(buf, NULL);
+		snprintf(buf, sizeof buf, "%.6f", -1.2 + 1.2 * (double)j);
+		d.x[2 * k + 1] = strtod(buf, NULL);
+		d.y[k] = 0.02 * sin(7 * d.x[2 * k]) * cos(d.x[2 * k + 1]) +
+		    0.002 * rng_normal(&rs);
+	}
+	return d;
+}
+
+/* The same likelihood with and without the offset classes. */
+static void
+test_lattice(void)
+{
+	grf_data lat = make_lattice(60), sc = make_scattered(40, 2);
+	size_t npairs = lat.n * (lat.n + 1) / 2;
+	int kind;
+
+	for (kind = 0; kind < GRF_NKINDS; kind++) {
+		grf_lik *L;
+		rq_err e;
+		double th[GRF_MAX_KPAR + 1], g1[GRF_MAX_KPAR + 1];
+		double g0[GRF_MAX_KPAR + 1], g3[GRF_MAX_KPAR + 1], l1, l0, l3;
+		double F1[(GRF_MAX_KPAR + 1) * (GRF_MAX_KPAR + 1)];
+		double F0[(GRF_MAX_KPAR + 1) * (GRF_MAX_KPAR + 1)];
+		/* matern's nu derivative is a central difference in nu, which
+		 * magnifies the rounding by which the class offsets and the
+		 * pairs' coordinate differences part */
+		double tol = kind == GRF_MATERN ? 1e-8 : 1e-10;
+		double gw = 0, fw = 0, gs = 0;
+		size_t ncls;
+		int j, np, wj = 0;
+		const char *name = grf_kind_name((grf_kind)kind);
+
+		if (grf_lik_new(&L, &lat, (grf_kind)kind, GRF_MEAN_CONST,
+		    GRF_PATH_DENSE, 1, 0, &e) != RQ_OK) {
+			OK(0, "new: %s", e.msg);
+			continue;
+		}
+		ncls = grf_lik_offset_classes(L);
+		if (!grf_kernel_stationary((grf_kind)kind)) {
+			OK(ncls == 0, "%s (not stationary) on the lattice: no "
+			    "offset classes (%zu)", name, ncls);
+			grf_lik_free(L);
+			continue;
+		}
+		OK(ncls == 60 * 3, "%s on a 60 x 3 lattice: %zu offset classes "
+		    "(want 180) for %zu pairs", name, ncls, npairs);
+		np = grf_lik_npar(L);
+		grf_lik_keep_derivatives(L, &e);
+		for (j = 0; j < np; j++)
+			th[j] = 0.4 * (rng_uniform(&rs) - 0.5);
+		th[0] = log(4e-4);
+		th[1] = log(0.3);
+		th[2] = log(2.0);
+		th[np - 1] = log(4e-6);
+		grf_lik_eval(L, th, &l1, g1, &e);
+		grf_lik_fisher_dense(L, F1);
+		grf_lik_set_threads(L, 3);
+		grf_lik_eval(L, th, &l3, g3, &e);
+		OK(memcmp(&l1, &l3, sizeof l1) == 0 && memcmp(g1, g3,
+		    (size_t)np * sizeof *g1) == 0, "%s, offset classes: 3 "
+		    "threads give the same log L and gradient as 1, bit for "
+		    "bit", name);
+		grf_lik_set_threads(L, 1);
+		OK(grf_lik_use_offset_classes(L, 0) == 0, "%s: classes off",
+		    name);
+		grf_lik_eval(L, th, &l0, g0, &e);
+		grf_lik_fisher_dense(L, F0);
+		NEAR(l1 / l0, 1, 1e-12, "%s: log L with offset classes %.15g = "
+		    "per pair %.15g", name, l1, l0);
+		for (j = 0; j < np; j++)
+			gs = fmax(gs, fabs(g0[j]));
+		for (j = 0; j < np; j++)
+			gw = fmax(gw, fabs(g1[j] - g0[j]) / gs);
+		OK(gw < tol, "%s: gradient with offset classes = per pair "
+		    "(worst %.1e of the largest component)", name, gw);
+		for (j = 0; j < np * np; j++)
+			fw = fmax(fw, fabs(F1[j] - F0[j]) / fmax(fabs(F0[j]), 1e-8 *
+			    fabs(F0[0])));
+		OK(fw < 10 * tol, "%s: Fisher information with offset classes = "
+		    "per pair (worst relative %.1e)", name, fw);
+		grf_lik_use_offset_classes(L, 1);
+		gw = grad_error(L, th, &wj);
+		OK(gw < 1e-6, "%s, offset classes: gradient = central "
+		    "differences (worst relative %.1e, parameter %d)", name, gw,
+		    wj);
+		grf_lik_free(L);
+
+		/* off the lattice: scattered points, and one station moved
+		 * by 1 micrometre */
+		grf_lik_new(&L, &sc, (grf_kind)kind, GRF_MEAN_CONST,
+		    GRF_PATH_DENSE, 1, 0, &e);
+		OK(grf_lik_offset_classes(L) == 0, "%s on scattered points: "
+		    "no offset classes", name);
+		grf_lik_free(L);
+		lat.x[10] += 1e-6;
+		grf_lik_new(&L, &lat, (grf_kind)kind, GRF_MEAN_CONST,
+		    GRF_PATH_DENSE, 1, 0, &e);
+		OK(grf_lik_offset_classes(L) == 0, "%s, one point 1 um off the "
+		    "lattice: no offset classes", name);
+		grf_lik_free(L);
+		lat.x[10] -= 1e-6;
+	}
+	free_data(&lat);
+	free_data(&sc);
+}
+
 int
 main(void)
 {
@@ -445,5 +570,6 @@ main(void)
 	test_loo();
 	test_fisher();
 	test_jitter();
+	test_lattice();
 	return tap_done();
 }
