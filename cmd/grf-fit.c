@@ -353,10 +353,12 @@ main(int argc, char **argv)
 			int k2;
 			rk[nk].kind = (grf_kind)i;
 			o.kind = (grf_kind)i;
-			/* nested kernels start from their special cases' optima */
+			/* nested kernels start from their special cases' optima
+			 * (matern: matern12/32/52; nn-full: nn), fitted above */
 			for (k2 = 0, o.nnest = 0; k2 < nk && o.nnest < 3; k2++)
-				if (rk[k2].ok && (rk[k2].kind == GRF_NN ||
-				    (rk[k2].kind >= GRF_M12 && rk[k2].kind <= GRF_M52)))
+				if (rk[k2].ok && ((o.kind == GRF_NN_FULL &&
+				    rk[k2].kind == GRF_NN) || (o.kind == GRF_MATERN &&
+				    rk[k2].kind >= GRF_M12 && rk[k2].kind <= GRF_M52)))
 					o.nest[o.nnest++] = &rk[k2].fit;
 			rk[nk].ok = memory_refusal(&d, o.kind, &o, &e) == 0 &&
 			    grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;

@@ -142,12 +142,14 @@ check "a failed fit leaves no -o file" sh -c "$F -o bad.grf two.csv 2>/dev/null;
 # cases (nn-full contains nn, matern with nu free matern12/32/52)
 road-to-rgr -o bb.rgrd "$RQ_TOP/samples/roads/belgian_block.crg" 2> /dev/null
 road-to-rgr -R 730/733/-1.2/1.2 -I 0.05/1.2 -f xyz bb.rgrd > bb.csv
-$F -k all --mean const --restarts 1 --profile no --table bb-rank.csv -o bb.grf bb.csv 2> bb.err
+$F -v -k all --mean const --restarts 1 --profile no --table bb-rank.csv -o bb.grf bb.csv 2> bb.err
 llk() { awk -F, -v k="$1" '$2 == k { print $3 }' bb-rank.csv; }
 atleast() { # a b: a >= b - 1e-9 |b|
 	awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && b != "" && a >= b - 1e-9 * (b < 0 ? -b : b)) }'
 }
 check "Belgian block -k all: nn-full ($(llk nn-full)) >= nn ($(llk nn))" atleast "$(llk nn-full)" "$(llk nn)"
+check "Belgian block -k all: nested kernels start from the special cases fitted before them, not fitted again" \
+    sh -c "! grep -q 'first the special case' bb.err && grep -q 'nn-full: start 0 from the optimum of nn ' bb.err && grep -q 'matern: start 0 from the optimum of matern[135]2 ' bb.err"
 for k in matern12 matern32 matern52; do
 	check "Belgian block -k all: matern ($(llk matern)) >= $k ($(llk $k))" atleast "$(llk matern)" "$(llk $k)"
 done
