@@ -64,7 +64,10 @@ struct grf_lik {
 	int cache_ok[2];
 	double *Yt;                   /* transformed data, valid if yt_ok */
 	double *dK;                   /* dense Fisher: np matrices dK/dtheta */
-	double *Mf;                   /* dense Fisher scratch, np n x n */
+	double *Mf;                   /* dense Fisher scratch, npar n x n */
+	double *Ldiag;                /* dense Fisher: the Cholesky factor's
+	                                 diagonal (its L' is K's upper
+	                                 triangle, see eval_dense) */
 	int dk_ok;
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
@@ -320,6 +323,7 @@ grf_lik_free(grf_lik *L)
 	free(L->Yt);
 	free(L->dK);
 	free(L->Mf);
+	free(L->Ldiag);
 	free(L->dKx2);
 	free(L->Dm);
 	free(L->Rt);
@@ -582,7 +586,7 @@ par_run(struct par_job *p, int t)
 	int b;
 
 	if (p->what == 2) {
-		for (b = t; b < p->L->k.np; b += p->nt)
+		for (b = t; b < p->L->npar; b += p->nt)
 			fisher_product(p->L, b);
 		return;
 	}
@@ -732,6 +736,16 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	*ll = -0.5 * quad - 0.5 * logdet - 0.5 * (double)n * LOG_2PI;
 	if (!grad)
 		return RQ_OK;
+	if (L->dK) {
+		/* kept for the Fisher information: L' in the upper triangle,
+		 * which dpotri leaves alone, and L's diagonal */
+		size_t j;
+		for (j = 0; j < n; j++) {
+			L->Ldiag[j] = L->K[j + n * j];
+			for (i = j + 1; i < n; i++)
+				L->K[j + n * i] = L->K[i + n * j];
+		}
+	}
 	if (LAPACKE_dpotri(LAPACK_COL_MAJOR, 'L', (lapack_int)n, L->K,
 	    (lapack_int)n) != 0)
 		return rq_err_set(e, RQ_ECOMPUTE, "dpotri failed");
@@ -1040,50 +1054,67 @@ grf_lik_loo(grf_lik *L, const double *theta, double *loo, rq_err *e)
 }
 
 /* Dense Fisher information from the state of the last evaluation with
- * gradient (K holds K^-1, dK the derivative matrices): M_a = K^-1 dK_a,
- * I_ab = tr(M_a M_b) / 2; the nugget's M is s2 K^-1. */
-/* M_a = K^-1 dK_a (K holds the full symmetric K^-1). */
+ * gradient (K's upper triangle holds L' of K = L L', with its diagonal
+ * put in place of K^-1's by fisher_dense; dK the derivative matrices):
+ * with the symmetric A_a = L^-1 dK_a L^-T, tr(K^-1 dK_a K^-1 dK_b) =
+ * tr(A_a A_b) = sum_ij A_a,ij A_b,ij.  A_a comes from LAPACK's dsygst
+ * (n^3 flops, half a dgemm's K^-1 dK_a; only upper triangles are
+ * touched); the nugget's dK is s2 I. */
 static void
 fisher_product(grf_lik *L, int a)
 {
-	size_t n = L->d->n;
+	size_t n = L->d->n, i, j;
+	double *A = L->Mf + (size_t)a * n * n;
 
-	/* dgemm on the full matrix: OpenBLAS's dsymm is about twice slower */
-	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)n,
-	    (int)n, 1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
-	    L->Mf + (size_t)a * n * n, (int)n);
+	if (a < L->k.np)
+		for (j = 0; j < n; j++)
+			memcpy(A + n * j, L->dK + (size_t)a * n * n + n * j,
+			    (j + 1) * sizeof *A);
+	else
+		for (j = 0; j < n; j++) {
+			for (i = 0; i < j; i++)
+				A[i + n * j] = 0;
+			A[j + n * j] = L->s2_used;
+		}
+	LAPACKE_dsygst_work(LAPACK_COL_MAJOR, 1, 'U', (lapack_int)n, A,
+	    (lapack_int)n, L->K, (lapack_int)n);
 }
 
 static int
 fisher_dense(grf_lik *L, double *info)
 {
 	size_t n = L->d->n, i, j;
-	int np = L->k.np, npar = L->npar, a, b;
-	double s2 = L->s2_used;
+	int npar = L->npar, a, b;
 
 	if (!L->dk_ok || !L->have_inverse)
 		return -1;
-	/* full symmetric K^-1 (dpotri filled the lower triangle) */
-	for (j = 0; j < n; j++)
-		for (i = j + 1; i < n; i++)
-			L->K[j + n * i] = L->K[i + n * j];
+	/* L's diagonal in, K^-1's out (and back after the products) */
+	for (i = 0; i < n; i++) {
+		double t = L->K[i + n * i];
+		L->K[i + n * i] = L->Ldiag[i];
+		L->Ldiag[i] = t;
+	}
 	{
 		struct par_job p;
 		p.what = 2;
 		par_exec(L, &p);
 	}
-	if (npar > np)
-		for (i = 0; i < n * n; i++)
-			L->Mf[(size_t)np * n * n + i] = s2 * L->K[i];
+	for (i = 0; i < n; i++) {
+		double t = L->K[i + n * i];
+		L->K[i + n * i] = L->Ldiag[i];
+		L->Ldiag[i] = t;
+	}
 	for (a = 0; a < npar; a++)
 		for (b = a; b < npar; b++) {
 			const double *A = L->Mf + (size_t)a * n * n;
 			const double *B = L->Mf + (size_t)b * n * n;
-			double t = 0;
-			for (j = 0; j < n; j++)
-				for (i = 0; i < n; i++)
-					t += A[i + n * j] * B[j + n * i];
-			info[a * npar + b] = info[b * npar + a] = 0.5 * t;
+			double t = 0, dg = 0;
+			for (j = 0; j < n; j++) {
+				for (i = 0; i < j; i++)
+					t += A[i + n * j] * B[i + n * j];
+				dg += A[j + n * j] * B[j + n * j];
+			}
+			info[a * npar + b] = info[b * npar + a] = t + 0.5 * dg;
 		}
 	return 0;
 }
@@ -1105,9 +1136,11 @@ grf_lik_keep_derivatives(grf_lik *L, rq_err *e)
 	if (L->path != GRF_PATH_DENSE || L->dK)
 		return RQ_OK;
 	if (!(L->dK = malloc((size_t)np * n * n * sizeof *L->dK)) ||
-	    !(L->Mf = malloc((size_t)L->npar * n * n * sizeof *L->Mf))) {
+	    !(L->Mf = malloc((size_t)L->npar * n * n * sizeof *L->Mf)) ||
+	    !(L->Ldiag = malloc(n * sizeof *L->Ldiag))) {
 		free(L->dK);
-		L->dK = NULL;
+		free(L->Mf);
+		L->dK = L->Mf = NULL;
 		return rq_err_set(e, RQ_ENOMEM, "out of memory for the Fisher "
 		    "information of %zu points", n);
 	}

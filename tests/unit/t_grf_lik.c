@@ -412,6 +412,26 @@ test_fisher(void)
 		OK(worst < 1e-9, "%s: Kronecker Fisher information = dense "
 		    "tr(K^-1 dK_a K^-1 dK_b)/2 (worst relative %.1e)",
 		    grf_kind_name((grf_kind)kind), worst);
+		{
+			/* the dense path's Fisher information (by dsygst) at the
+			 * same point, against the same explicit traces */
+			grf_lik *Ld;
+			double Fd[16], ll, g[4];
+			worst = 0;
+			grf_lik_new(&Ld, &gr, (grf_kind)kind, GRF_MEAN_ZERO,
+			    GRF_PATH_DENSE, 1, 0, &e);
+			grf_lik_keep_derivatives(Ld, &e);
+			grf_lik_set_threads(Ld, 3);
+			grf_lik_eval(Ld, th, &ll, g, &e);
+			OK(grf_lik_fisher_dense(Ld, Fd) == 0, "%s: dense Fisher "
+			    "information computed", grf_kind_name((grf_kind)kind));
+			for (a = 0; a < 16; a++)
+				worst = fmax(worst, fabs(Fd[a] - F[a]) / fabs(F[a]));
+			OK(worst < 1e-9, "%s: dense Fisher information = the "
+			    "explicit traces (worst relative %.1e)",
+			    grf_kind_name((grf_kind)kind), worst);
+			grf_lik_free(Ld);
+		}
 		for (a = 0; a < 4; a++)
 			free(dK[a]);
 		free(K);
