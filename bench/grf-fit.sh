@@ -6,6 +6,10 @@
 #  2. dense scattered data: one log-likelihood + gradient evaluation
 #     against n (log-log slope), grf-fit's dense path and scikit-learn's;
 #  3. Kronecker: 10^5 gridded points (500 x 200) fitted with the defaults.
+#  4-6. issue 14: a real road, scattered matern32, the dense evaluation
+#     against LAPACK;
+#  7. the README's 603-point measurement of the Belgian block (a 5 cm x
+#     1.2 m lattice): -k matern and -k all --mean const, CPU seconds.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
@@ -106,3 +110,11 @@ fi
 
 echo "== 6. dense path: one evaluation with its gradient / (dpotrf + dpotri), 1 thread"
 for n in 400 600 1000; do "$BENCH/grflik_time" $n 3 1 ratio; done
+
+echo "== 7. the README's measurement: road-to-rgr -R 730/740/-1.2/1.2 -I 0.05/1.2 (603 points)"
+"$BIN/road-to-rgr" -R 730/740/-1.2/1.2 -I 0.05/1.2 -f xyz bb.rgrd > measured.csv
+c=$(cpu "$BIN/grf-fit" -k matern --mean const -o me.grf measured.csv)
+gf_row "grf-fit -k matern --mean const" me.grf "$c"
+c=$(cpu "$BIN/grf-fit" -k all --mean const --table rank.csv -o all.grf measured.csv)
+gf_row "grf-fit -k all --mean const --table rank.csv" all.grf "$c"
+sed 's/^/   /' rank.csv
