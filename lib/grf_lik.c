@@ -5,7 +5,9 @@
  * Dense (R&W Algorithm 2.1 and eq. 5.9): L = chol(K); alpha = K^-1 r;
  * log p = -r'alpha/2 - sum log L_ii - n/2 log 2pi; with W = alpha alpha'
  * - K^-1, d log p / d theta_j = tr(W dK/dtheta_j) / 2, accumulated pair
- * by pair so that no dK matrix is stored.
+ * by pair so that no dK matrix is stored, or per lattice offset class
+ * when the points lie on a lattice (see LAT_TOL_ULP).  The Fisher
+ * information (R&W 5.4.1) is tr(A_a A_b) / 2 with A_a = L^-1 dK_a L^-T.
  *
  * Kronecker (Saatci 2012, "Scalable inference for structured Gaussian
  * process models", ch. 5): Kx = Qx Lx Qx', Ky = Qy Ly Qy', K = (Qx (x)
