@@ -5,7 +5,9 @@
  * Dense (R&W Algorithm 2.1 and eq. 5.9): L = chol(K); alpha = K^-1 r;
  * log p = -r'alpha/2 - sum log L_ii - n/2 log 2pi; with W = alpha alpha'
  * - K^-1, d log p / d theta_j = tr(W dK/dtheta_j) / 2, accumulated pair
- * by pair so that no dK matrix is stored.
+ * by pair so that no dK matrix is stored, or per lattice offset class
+ * when the points lie on a lattice (see LAT_TOL_ULP).  The Fisher
+ * information (R&W 5.4.1) is tr(A_a A_b) / 2 with A_a = L^-1 dK_a L^-T.
  *
  * Kronecker (Saatci 2012, "Scalable inference for structured Gaussian
  * process models", ch. 5): Kx = Qx Lx Qx', Ky = Qy Ly Qy', K = (Qx (x)
@@ -22,6 +24,7 @@
 #include "grf_lik.h"
 
 #include <cblas.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <pthread.h>
@@ -63,11 +66,23 @@ struct grf_lik {
 	int cache_ok[2];
 	double *Yt;                   /* transformed data, valid if yt_ok */
 	double *dK;                   /* dense Fisher: np matrices dK/dtheta */
-	double *Mf;                   /* dense Fisher scratch, np n x n */
+	double *Mf;                   /* dense Fisher scratch, npar n x n */
+	double *Ldiag;                /* dense Fisher: the Cholesky factor's
+	                                 diagonal (its L' is K's upper
+	                                 triangle, see eval_dense) */
 	int dk_ok;
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
 	int threads;                  /* dense: threads inside an evaluation */
+	/* dense, stationary kernel, points on a lattice: offset classes
+	 * (see lattice_classes); ncls 0 when not used, ncls_found when
+	 * found */
+	size_t ncls, ncls_found;
+	int *lk;                      /* n x dim lattice indices */
+	size_t cstride[GRF_MAX_DIM];  /* class = sum_c |dk_c| cstride[c] */
+	double lh[GRF_MAX_DIM];       /* lattice spacing per coordinate */
+	double *cv, *cg, *cw;         /* values, gradients (ncls x np), W sums
+	                                 (PAR_BLOCKS x ncls) */
 };
 
 /* Threads inside one dense evaluation: the O(n^2) kernel loops (the
@@ -78,6 +93,24 @@ struct grf_lik {
  * the result has the same bits for any thread count.  The Fisher
  * information's products K^-1 dK_a and traces are split by parameter. */
 #define PAR_BLOCKS 16
+
+/* Lattice offset classes.  A stationary kernel depends on the offset
+ * x_i - x_j only, through |dx_c| (every kernel here is even in each
+ * coordinate).  When every coordinate's values lie on a lattice v0 + k h
+ * (a measured road: slices at fixed spacing, points every few cm), a
+ * pair's offset is (|dk_1| h_1, .., |dk_dim| h_dim), and the number of
+ * distinct offsets, prod_c (kmax_c + 1), is far below the n(n+1)/2
+ * pairs: the kernel and its gradient are computed once per offset class
+ * (a Matern K_nu and its nu derivative: four Bessel functions per class
+ * instead of per pair), and the gradient pass sums W = alpha alpha' -
+ * K^-1 per class.  A value is on the lattice when within LAT_TOL_ULP
+ * units of rounding of the coordinates' magnitude of v0 + k h: the
+ * offsets then differ from the computed differences by rounding only.
+ * Used when the classes number at most 1/LAT_MIN_GAIN of the pairs and
+ * at most LAT_MAXCLS (the W sums take PAR_BLOCKS x ncls doubles). */
+#define LAT_TOL_ULP 64.0
+#define LAT_MIN_GAIN 8
+#define LAT_MAXCLS 65536
 
 static int
 cmp_double(const void *a, const void *b)
@@ -162,6 +195,109 @@ no:
 	return 0;
 }
 
+/* Sets up the lattice offset classes of L (see LAT_TOL_ULP) when the
+ * points allow it; otherwise leaves ncls 0.  O(n log n). */
+static void
+lattice_classes(grf_lik *L)
+{
+	const grf_data *d = L->d;
+	size_t n = d->n, i, m, ncls = 1, npairs = n * (n + 1) / 2;
+	double *v;
+	int c, D = d->dim;
+
+	if (n < 2 || !(v = malloc(n * sizeof *v)))
+		return;
+	if (!(L->lk = malloc(n * (size_t)D * sizeof *L->lk)))
+		goto no;
+	for (c = 0; c < D; c++) {
+		double v0, g0 = INFINITY, h, tol, kl;
+		m = distinct(d, c, v);
+		v0 = v[0];
+		for (i = 1; i < m; i++)
+			if (v[i] - v[i - 1] < g0)
+				g0 = v[i] - v[i - 1];
+		tol = LAT_TOL_ULP * DBL_EPSILON * fmax(fabs(v0), fabs(v[m - 1]));
+		kl = m > 1 ? nearbyint((v[m - 1] - v0) / g0) : 0;
+		if (!(kl + 1 <= (double)LAT_MAXCLS / (double)ncls))
+			goto no;
+		h = kl > 0 ? (v[m - 1] - v0) / kl : 1;
+		for (i = 0; i < n; i++) {
+			double x = d->x[i * D + c], k = nearbyint((x - v0) / h);
+			if (!(fabs(x - (v0 + k * h)) <= tol))
+				goto no;
+			L->lk[i * D + c] = (int)k;
+		}
+		L->lh[c] = h;
+		L->cstride[c] = ncls;
+		ncls *= (size_t)kl + 1;
+	}
+	if (ncls > npairs / LAT_MIN_GAIN)
+		goto no;
+	if (!(L->cv = malloc(ncls * sizeof *L->cv)) ||
+	    !(L->cg = malloc(ncls * (size_t)L->k.np * sizeof *L->cg)) ||
+	    !(L->cw = malloc(ncls * PAR_BLOCKS * sizeof *L->cw)))
+		goto no;
+	L->ncls = L->ncls_found = ncls;
+	free(v);
+	return;
+no:
+	free(v);
+	free(L->lk);
+	free(L->cv);
+	free(L->cg);
+	free(L->cw);
+	L->lk = NULL;
+	L->cv = L->cg = L->cw = NULL;
+	L->ncls = L->ncls_found = 0;
+}
+
+size_t
+grf_lik_offset_classes(const grf_lik *L)
+{
+	return L->ncls;
+}
+
+size_t
+grf_lik_use_offset_classes(grf_lik *L, int on)
+{
+	L->ncls = on ? L->ncls_found : 0;
+	return L->ncls;
+}
+
+/* The offset class of the pair (i, j). */
+static size_t
+pair_class(const grf_lik *L, size_t i, size_t j)
+{
+	const int *a = L->lk + i * (size_t)L->d->dim;
+	const int *b = L->lk + j * (size_t)L->d->dim;
+	size_t cl = 0;
+	int c;
+
+	for (c = 0; c < L->d->dim; c++)
+		cl += (size_t)abs(a[c] - b[c]) * L->cstride[c];
+	return cl;
+}
+
+/* The kernel (and with grad its gradient) of every offset class. */
+static void
+class_tables(grf_lik *L, int grad)
+{
+	double off[GRF_MAX_DIM], zero[GRF_MAX_DIM] = { 0 };
+	size_t cl, r;
+	int c, D = L->d->dim, np = L->k.np;
+
+	for (cl = 0; cl < L->ncls; cl++) {
+		for (c = 0, r = cl; c < D; c++) {
+			size_t span = c + 1 < D ? L->cstride[c + 1] / L->cstride[c] :
+			    L->ncls / L->cstride[c];
+			off[c] = (double)(r % span) * L->lh[c];
+			r /= span;
+		}
+		L->cv[cl] = grf_kernel_eval(&L->k, off, zero, grad ?
+		    L->cg + cl * (size_t)np : NULL);
+	}
+}
+
 void
 grf_lik_free(grf_lik *L)
 {
@@ -189,6 +325,7 @@ grf_lik_free(grf_lik *L)
 	free(L->Yt);
 	free(L->dK);
 	free(L->Mf);
+	free(L->Ldiag);
 	free(L->dKx2);
 	free(L->Dm);
 	free(L->Rt);
@@ -196,6 +333,10 @@ grf_lik_free(grf_lik *L)
 	free(L->M);
 	free(L->Ht);
 	free(L->tmp);
+	free(L->lk);
+	free(L->cv);
+	free(L->cg);
+	free(L->cw);
 	free(L);
 }
 
@@ -256,6 +397,8 @@ grf_lik_new(grf_lik **out, const grf_data *d, grf_kind kind, grf_mean mean,
 			    "kernel, or fewer points", n,
 			    (double)n * n * 8 / (1 << 30));
 		}
+		if (grf_kernel_stationary(kind))
+			lattice_classes(L);
 		if (!(L->K = malloc(n * n * sizeof *L->K)) ||
 		    !(L->r = malloc(n * sizeof *L->r)) ||
 		    !(L->alpha = malloc(n * sizeof *L->alpha)) ||
@@ -363,9 +506,13 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 
 	for (j = j0; j < j1; j++) {
 		const double *xj = d->x + j * (size_t)d->dim;
-		for (i = j; i < n; i++)
-			L->K[i + n * j] = grf_kernel_eval(&L->k,
-			    d->x + i * (size_t)d->dim, xj, NULL);
+		if (L->ncls)
+			for (i = j; i < n; i++)
+				L->K[i + n * j] = L->cv[pair_class(L, i, j)];
+		else
+			for (i = j; i < n; i++)
+				L->K[i + n * j] = grf_kernel_eval(&L->k,
+				    d->x + i * (size_t)d->dim, xj, NULL);
 		L->K[j + n * j] += diag;
 	}
 }
@@ -374,14 +521,38 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
  * / 2 with W = alpha alpha' - K^-1 (K holds K^-1), keeping dK when the
  * Fisher information is wanted. */
 static void
-grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum)
+grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 {
 	const grf_data *d = L->d;
-	size_t n = d->n, i, j;
+	size_t n = d->n, i, j, cl;
 	int c, np = L->k.np;
 
 	for (c = 0; c < np; c++)
 		gsum[c] = 0;
+	if (L->ncls) {
+		/* W summed per offset class, then weighted by its gradient */
+		memset(wsum, 0, L->ncls * sizeof *wsum);
+		for (j = j0; j < j1; j++) {
+			wsum[0] += 0.5 * (L->alpha[j] * L->alpha[j] - L->K[j + n * j]);
+			for (i = j + 1; i < n; i++) {
+				cl = pair_class(L, i, j);
+				wsum[cl] += L->alpha[i] * L->alpha[j] - L->K[i + n * j];
+				if (L->dK)
+					for (c = 0; c < np; c++)
+						L->dK[(size_t)c * n * n + i + n * j] =
+						    L->dK[(size_t)c * n * n + j + n * i] =
+						    L->cg[cl * (size_t)np + c];
+			}
+			if (L->dK)
+				for (c = 0; c < np; c++)
+					L->dK[(size_t)c * n * n + j + n * j] = L->cg[c];
+		}
+		for (cl = 0; cl < L->ncls; cl++)
+			if (wsum[cl] != 0)
+				for (c = 0; c < np; c++)
+					gsum[c] += wsum[cl] * L->cg[cl * (size_t)np + c];
+		return;
+	}
 	for (j = j0; j < j1; j++) {
 		const double *xj = d->x + j * (size_t)d->dim;
 		for (i = j; i < n; i++) {
@@ -417,7 +588,7 @@ par_run(struct par_job *p, int t)
 	int b;
 
 	if (p->what == 2) {
-		for (b = t; b < p->L->k.np; b += p->nt)
+		for (b = t; b < p->L->npar; b += p->nt)
 			fisher_product(p->L, b);
 		return;
 	}
@@ -425,7 +596,8 @@ par_run(struct par_job *p, int t)
 		if (p->what == 0)
 			fill_cols(p->L, p->diag, p->cut[b], p->cut[b + 1]);
 		else
-			grad_cols(p->L, p->cut[b], p->cut[b + 1], p->part[b]);
+			grad_cols(p->L, p->cut[b], p->cut[b + 1], p->part[b],
+			    p->L->cw ? p->L->cw + (size_t)b * p->L->ncls : NULL);
 }
 
 struct par_arg {
@@ -505,6 +677,8 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	double scale = L->k.sigma2 + s2, jit = 0, logdet = 0, quad = 0;
 	int q = L->q, c, a, np = L->k.np;
 
+	if (L->ncls)
+		class_tables(L, 0);
 	for (;;) {
 		lapack_int info;
 		fill_dense(L, s2 + jit);
@@ -564,6 +738,16 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	*ll = -0.5 * quad - 0.5 * logdet - 0.5 * (double)n * LOG_2PI;
 	if (!grad)
 		return RQ_OK;
+	if (L->dK) {
+		/* kept for the Fisher information: L' in the upper triangle,
+		 * which dpotri leaves alone, and L's diagonal */
+		size_t j;
+		for (j = 0; j < n; j++) {
+			L->Ldiag[j] = L->K[j + n * j];
+			for (i = j + 1; i < n; i++)
+				L->K[j + n * i] = L->K[i + n * j];
+		}
+	}
 	if (LAPACKE_dpotri(LAPACK_COL_MAJOR, 'L', (lapack_int)n, L->K,
 	    (lapack_int)n) != 0)
 		return rq_err_set(e, RQ_ECOMPUTE, "dpotri failed");
@@ -572,6 +756,8 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 		grad[c] = 0;
 	if (mask & ((1u << np) - 1)) {
 		struct par_job p;
+		if (L->ncls)
+			class_tables(L, 1);
 		p.what = 1;
 		par_exec(L, &p);
 		for (a = 0; a < PAR_BLOCKS; a++)
@@ -870,50 +1056,67 @@ grf_lik_loo(grf_lik *L, const double *theta, double *loo, rq_err *e)
 }
 
 /* Dense Fisher information from the state of the last evaluation with
- * gradient (K holds K^-1, dK the derivative matrices): M_a = K^-1 dK_a,
- * I_ab = tr(M_a M_b) / 2; the nugget's M is s2 K^-1. */
-/* M_a = K^-1 dK_a (K holds the full symmetric K^-1). */
+ * gradient (K's upper triangle holds L' of K = L L', with its diagonal
+ * put in place of K^-1's by fisher_dense; dK the derivative matrices):
+ * with the symmetric A_a = L^-1 dK_a L^-T, tr(K^-1 dK_a K^-1 dK_b) =
+ * tr(A_a A_b) = sum_ij A_a,ij A_b,ij.  A_a comes from LAPACK's dsygst
+ * (n^3 flops, half a dgemm's K^-1 dK_a; only upper triangles are
+ * touched); the nugget's dK is s2 I. */
 static void
 fisher_product(grf_lik *L, int a)
 {
-	size_t n = L->d->n;
+	size_t n = L->d->n, i, j;
+	double *A = L->Mf + (size_t)a * n * n;
 
-	/* dgemm on the full matrix: OpenBLAS's dsymm is about twice slower */
-	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)n,
-	    (int)n, 1.0, L->K, (int)n, L->dK + (size_t)a * n * n, (int)n, 0.0,
-	    L->Mf + (size_t)a * n * n, (int)n);
+	if (a < L->k.np)
+		for (j = 0; j < n; j++)
+			memcpy(A + n * j, L->dK + (size_t)a * n * n + n * j,
+			    (j + 1) * sizeof *A);
+	else
+		for (j = 0; j < n; j++) {
+			for (i = 0; i < j; i++)
+				A[i + n * j] = 0;
+			A[j + n * j] = L->s2_used;
+		}
+	LAPACKE_dsygst_work(LAPACK_COL_MAJOR, 1, 'U', (lapack_int)n, A,
+	    (lapack_int)n, L->K, (lapack_int)n);
 }
 
 static int
 fisher_dense(grf_lik *L, double *info)
 {
 	size_t n = L->d->n, i, j;
-	int np = L->k.np, npar = L->npar, a, b;
-	double s2 = L->s2_used;
+	int npar = L->npar, a, b;
 
 	if (!L->dk_ok || !L->have_inverse)
 		return -1;
-	/* full symmetric K^-1 (dpotri filled the lower triangle) */
-	for (j = 0; j < n; j++)
-		for (i = j + 1; i < n; i++)
-			L->K[j + n * i] = L->K[i + n * j];
+	/* L's diagonal in, K^-1's out (and back after the products) */
+	for (i = 0; i < n; i++) {
+		double t = L->K[i + n * i];
+		L->K[i + n * i] = L->Ldiag[i];
+		L->Ldiag[i] = t;
+	}
 	{
 		struct par_job p;
 		p.what = 2;
 		par_exec(L, &p);
 	}
-	if (npar > np)
-		for (i = 0; i < n * n; i++)
-			L->Mf[(size_t)np * n * n + i] = s2 * L->K[i];
+	for (i = 0; i < n; i++) {
+		double t = L->K[i + n * i];
+		L->K[i + n * i] = L->Ldiag[i];
+		L->Ldiag[i] = t;
+	}
 	for (a = 0; a < npar; a++)
 		for (b = a; b < npar; b++) {
 			const double *A = L->Mf + (size_t)a * n * n;
 			const double *B = L->Mf + (size_t)b * n * n;
-			double t = 0;
-			for (j = 0; j < n; j++)
-				for (i = 0; i < n; i++)
-					t += A[i + n * j] * B[j + n * i];
-			info[a * npar + b] = info[b * npar + a] = 0.5 * t;
+			double t = 0, dg = 0;
+			for (j = 0; j < n; j++) {
+				for (i = 0; i < j; i++)
+					t += A[i + n * j] * B[i + n * j];
+				dg += A[j + n * j] * B[j + n * j];
+			}
+			info[a * npar + b] = info[b * npar + a] = t + 0.5 * dg;
 		}
 	return 0;
 }
@@ -935,9 +1138,11 @@ grf_lik_keep_derivatives(grf_lik *L, rq_err *e)
 	if (L->path != GRF_PATH_DENSE || L->dK)
 		return RQ_OK;
 	if (!(L->dK = malloc((size_t)np * n * n * sizeof *L->dK)) ||
-	    !(L->Mf = malloc((size_t)L->npar * n * n * sizeof *L->Mf))) {
+	    !(L->Mf = malloc((size_t)L->npar * n * n * sizeof *L->Mf)) ||
+	    !(L->Ldiag = malloc(n * sizeof *L->Ldiag))) {
 		free(L->dK);
-		L->dK = NULL;
+		free(L->Mf);
+		L->dK = L->Mf = NULL;
 		return rq_err_set(e, RQ_ENOMEM, "out of memory for the Fisher "
 		    "information of %zu points", n);
 	}
