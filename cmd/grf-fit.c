@@ -349,6 +349,10 @@ main(int argc, char **argv)
 	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
 		die_err(&e);
 	if (all) {
+		/* the ranking needs the optima only: the profile intervals are
+		 * computed for the selected kernel alone, below */
+		int want_profile = o.profile;
+		o.profile = 0;
 		for (i = 0; i < GRF_NKINDS; i++) {
 			int k2;
 			rk[nk].kind = (grf_kind)i;
@@ -371,6 +375,10 @@ main(int argc, char **argv)
 		}
 		if (best < 0)
 			die("no kernel could be fitted: %s", rk[0].err);
+		o.profile = want_profile;
+		if (o.profile && grf_fit_profiles(&d, &o, &rk[best].fit, &e) !=
+		    RQ_OK)
+			die_err(&e);
 	} else {
 		rk[0].kind = o.kind;
 		if (grf_fit_run(&d, &o, &rk[0].fit, &e) != RQ_OK)

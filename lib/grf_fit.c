@@ -42,6 +42,7 @@
 #define FLAT_SE 3.0          /* se of a log-parameter above this: flat */
 #define OPT_GTOL 1e-3        /* main fits: projected gradient, log L units */
 #define OPT_FTOL 1e-10      /* relative: 1e-7 of log L at |log L| = 1e3 */
+#define POLISH_GTOL 1e-5     /* nn, nn-full: the Fisher polish (fisher_kind) */
 /* the largest change of a log-parameter per step: a factor e; with 2,
  * scoring steps along a direction of little information overshoot onto
  * plateaus (a length-scale far below the spacing, where the gradient
@@ -64,11 +65,24 @@
  * of the maximum up to its bound: the likelihood is flat there. */
 #define UNID_DLL 1e-3
 
-/* Kernels fitted by dense Fisher scoring (see grf_fit_run). */
+/* Kernels fitted by dense Fisher scoring (see workspaces): matern with
+ * nu free throughout (its K_nu and nu derivative cost more than the
+ * information); nn and nn-full by BFGS from every start, then Fisher
+ * scoring from the best optimum found (polish_kind): their asin kernel
+ * is cheap beside an information of npar n^3 flops (n = 603, 6-9
+ * parameters: 55 ms an iteration against 10 ms for BFGS), and the
+ * polish brings BFGS's stops ("no further decrease", gradients 0.01-0.5)
+ * to the scoring's convergence. */
 static int
 fisher_kind(grf_kind kind)
 {
-	return kind == GRF_MATERN || kind == GRF_NN || kind == GRF_NN_FULL;
+	return kind == GRF_MATERN;
+}
+
+static int
+polish_kind(grf_kind kind)
+{
+	return kind == GRF_NN || kind == GRF_NN_FULL;
 }
 
 struct objctx {
@@ -1053,6 +1067,70 @@ unidentified(struct objctx *oc, grf_fit *r)
 	}
 }
 
+/* The likelihood workspaces of nthreads threads (L[t], oc[t]). */
+static int
+workspaces(const grf_data *d, const grf_fit_opts *o, int nthreads,
+    grf_lik **L, struct objctx *oc, rq_err *e)
+{
+	int t, rc;
+
+	for (t = 0; t < nthreads; t++) {
+		if ((rc = grf_lik_new(&L[t], d, o->kind, o->mean, o->path,
+		    o->est_nugget, o->nugget, e)) != RQ_OK)
+			return rc;
+		oc[t].L = L[t];
+		/* dense Fisher scoring where a kernel evaluation costs much
+		 * more than the O(npar n^3) information (Matern with nu, nn,
+		 * nn-full: K_nu, asin) and n is small enough to keep npar n^2
+		 * matrices; for the others an information costs 3 to 4
+		 * evaluations with gradient (measured in CPU time, n = 603)
+		 * and BFGS is cheaper */
+		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN &&
+		    (fisher_kind(o->kind) || (t == 0 && polish_kind(o->kind)))) {
+			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
+				return rc;
+			oc[t].fisher = fisher_kind(o->kind);
+		}
+	}
+	return RQ_OK;
+}
+
+/* The profile 95% intervals of the length-scales of fit r (every end a
+ * task of w, on w->nthreads threads), their warnings, and the jitter
+ * the workspaces needed. */
+static int
+profile_intervals(struct work *w, const grf_data *d, const grf_fit_opts *o,
+    grf_fit *r, grf_lik **L, rq_err *e)
+{
+	static const char axis[3] = { 'x', 'y', 'z' };
+	int j, side, t, rc;
+
+	w->phase = 1;
+	if ((rc = run_tasks(w, 2 * d->dim, e)) != RQ_OK)
+		return rc;
+	for (j = 0; j < d->dim; j++) {
+		r->ell_lo[j] = w->pend[2 * j];
+		r->ell_hi[j] = w->pend[2 * j + 1];
+		for (side = 0; side < 2; side++) {
+			r->evaluations += w->pev[2 * j + side];
+			if (w->punb[2 * j + side])
+				warnf(r, "the profile likelihood of ell_%c is "
+				    "flat %s the optimum: its 95%% interval is "
+				    "unbounded %s (the data do not identify it)",
+				    axis[j], side ? "above" : "below",
+				    side ? "above" : "below");
+		}
+		say(o, "%s: profile 95%% interval of ell_%c: %.6g .. %.6g",
+		    grf_kind_name(r->kind), axis[j], r->ell_lo[j],
+		    r->ell_hi[j]);
+	}
+	r->profiled = 1;
+	for (t = 0; t < w->nthreads; t++)
+		if (L[t] && grf_lik_jitter(L[t]) > r->jitter)
+			r->jitter = grf_lik_jitter(L[t]);
+	return RQ_OK;
+}
+
 int
 grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 {
@@ -1082,24 +1160,8 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		if (nthreads > maxtasks)
 			nthreads = maxtasks;
 	}
-	for (t = 0; t < nthreads; t++) {
-		if ((rc = grf_lik_new(&L[t], d, o->kind, o->mean, o->path,
-		    o->est_nugget, o->nugget, e)) != RQ_OK)
-			goto out;
-		oc[t].L = L[t];
-		/* dense Fisher scoring where a kernel evaluation costs much
-		 * more than the O(npar n^3) information (Matern with nu, nn,
-		 * nn-full: K_nu, asin) and n is small enough to keep npar n^2
-		 * matrices; for the others an information costs 3 to 4
-		 * evaluations with gradient (measured in CPU time, n = 603)
-		 * and BFGS is cheaper */
-		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN &&
-		    fisher_kind(o->kind)) {
-			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
-				goto out;
-			oc[t].fisher = 1;
-		}
-	}
+	if ((rc = workspaces(d, o, nthreads, L, oc, e)) != RQ_OK)
+		goto out;
 	r->kind = o->kind;
 	r->mean = o->mean;
 	r->dim = d->dim;
@@ -1176,6 +1238,35 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		    "start (%s)", w.serr[0]);
 		goto out;
 	}
+	if (polish_kind(o->kind) && grf_lik_path(L[0]) == GRF_PATH_DENSE &&
+	    d->n <= FISHER_MAXN) {
+		/* Fisher scoring from the best optimum (see fisher_kind) */
+		double x[GRF_MAX_PAR];
+		grf_opt_result pr;
+		rq_err pe;
+		memcpy(x, r->theta, sizeof x);
+		oc[0].fisher = 1;
+		oc[0].nb = 0;
+		grf_lik_set_threads(L[0], o->threads);
+		if (maximize(&oc[0], n, x, r->lo, r->hi, POLISH_GTOL, OPT_FTOL,
+		    &pr, &pe) == RQ_OK) {
+			r->evaluations += pr.evaluations;
+			say(o, "%s: Fisher scoring from start %d: log L %.10g after "
+			    "%d iterations (%s, gradient %.2g)", grf_kind_name(o->kind),
+			    r->best_start, -pr.f, pr.iterations,
+			    grf_opt_status_name(pr.status), pr.pgnorm);
+			if (-pr.f >= best) {
+				best = -pr.f;
+				memcpy(r->theta, x, sizeof r->theta);
+				r->iterations += pr.iterations;
+				r->grad_norm = pr.pgnorm;
+				r->status = pr.status;
+				r->polished = 1;
+			}
+		}
+		grf_lik_set_threads(L[0], 1);
+		oc[0].fisher = 0;
+	}
 	r->loglik = best;
 	unidentified(&oc[0], r);
 	/* refresh the state at the optimum */
@@ -1208,31 +1299,10 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	if ((rc = grf_lik_loo(L[0], r->theta, &r->loo, e)) != RQ_OK)
 		goto out;
 	standard_errors(&oc[0], r);
-	if (o->profile && grf_kernel_stationary(o->kind)) {
-		static const char axis[3] = { 'x', 'y', 'z' };
-		w.phase = 1;
-		w.nthreads = nthreads;
-		if ((rc = run_tasks(&w, 2 * d->dim, e)) != RQ_OK)
-			goto out;
-		for (j = 0; j < d->dim; j++) {
-			int side;
-			r->ell_lo[j] = w.pend[2 * j];
-			r->ell_hi[j] = w.pend[2 * j + 1];
-			for (side = 0; side < 2; side++) {
-				r->evaluations += w.pev[2 * j + side];
-				if (w.punb[2 * j + side])
-					warnf(r, "the profile likelihood of ell_%c is "
-					    "flat %s the optimum: its 95%% interval is "
-					    "unbounded %s (the data do not identify it)",
-					    axis[j], side ? "above" : "below",
-					    side ? "above" : "below");
-			}
-			say(o, "%s: profile 95%% interval of ell_%c: %.6g .. %.6g",
-			    grf_kind_name(r->kind), axis[j], r->ell_lo[j],
-			    r->ell_hi[j]);
-		}
-		r->profiled = 1;
-	}
+	w.nthreads = nthreads;
+	if (o->profile && grf_kernel_stationary(o->kind) &&
+	    (rc = profile_intervals(&w, d, o, r, L, e)) != RQ_OK)
+		goto out;
 	for (t = 0; t < nthreads; t++)
 		if (grf_lik_jitter(L[t]) > r->jitter)
 			r->jitter = grf_lik_jitter(L[t]);
@@ -1250,6 +1320,48 @@ out:
 	free(w.sres);
 	free(w.src);
 	free(w.serr);
+	pthread_mutex_destroy(&w.lock);
+	return rc;
+}
+
+/* grf_fit_profiles: see grf_fit.h. */
+int
+grf_fit_profiles(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
+    rq_err *e)
+{
+	struct work w;
+	grf_lik *L[GRF_FIT_MAXTHREADS] = { 0 };
+	struct objctx oc[GRF_FIT_MAXTHREADS];
+	grf_fit_opts po = *o;
+	double jit = r->jitter;
+	int t, rc, nthreads;
+
+	if (r->profiled || !grf_kernel_stationary(r->kind))
+		return RQ_OK;
+	po.kind = r->kind;
+	po.mean = r->mean;
+	po.path = r->path;
+	po.est_nugget = r->est_nugget;
+	memset(&w, 0, sizeof w);
+	memset(oc, 0, sizeof oc);
+	nthreads = o->threads < 1 ? 1 : o->threads > GRF_FIT_MAXTHREADS ?
+	    GRF_FIT_MAXTHREADS : o->threads;
+	if (nthreads > 2 * d->dim)
+		nthreads = 2 * d->dim;
+	pthread_mutex_init(&w.lock, NULL);
+	w.o = &po;
+	w.r = r;
+	w.oc = oc;
+	w.nthreads = nthreads;
+	for (t = 0; t < nthreads; t++)
+		oc[t].npar = r->npar;
+	if ((rc = workspaces(d, &po, nthreads, L, oc, e)) == RQ_OK)
+		rc = profile_intervals(&w, d, &po, r, L, e);
+	if (rc == RQ_OK && jit == 0 && r->jitter > 0)
+		warnf(r, "the covariance needed a diagonal jitter of up to %.3g "
+		    "to be factorised", r->jitter);
+	for (t = 0; t < GRF_FIT_MAXTHREADS; t++)
+		grf_lik_free(L[t]);
 	pthread_mutex_destroy(&w.lock);
 	return rc;
 }
@@ -1392,7 +1504,9 @@ grf_fit_report(const grf_fit *r, const grf_fit_opts *o, double unit,
 	    (rc = kv_setf(meta, e, "n_params", "%d", r->kparams)) ||
 	    (rc = kv_set(meta, "optimizer", r->path == GRF_PATH_DENSE &&
 	    r->n <= FISHER_MAXN && fisher_kind(r->kind) ? "projected Fisher scoring with a secant "
-	    "correction, box bounds, log-parameters" : "projected BFGS, box "
+	    "correction, box bounds, log-parameters" : r->polished ?
+	    "projected BFGS, then Fisher scoring from the best optimum, box "
+	    "bounds, log-parameters" : "projected BFGS, box "
 	    "bounds, log-parameters", e)) ||
 	    (rc = kv_setf(meta, e, "iterations", "%d", r->iterations)) ||
 	    (rc = kv_setf(meta, e, "evaluations", "%d", r->evaluations)) ||

@@ -66,6 +66,7 @@ struct grf_fit {
 	int kparams;                     /* estimated: npar + nbeta */
 	/* profile 95% intervals of ell_d: 0 / INFINITY when unbounded */
 	int profiled;
+	int polished;         /* nn, nn-full: Fisher scoring after BFGS */
 	double ell_lo[GRF_MAX_DIM], ell_hi[GRF_MAX_DIM];
 	int iterations, evaluations, starts, best_start;
 	double grad_norm;
@@ -93,6 +94,14 @@ size_t grf_data_merge_duplicates(grf_data *d);
  * (*a < *b in input order, the pair with the earliest second point), 0
  * if none, -1 on no memory. */
 int grf_data_first_duplicate(const grf_data *d, size_t *a, size_t *b);
+
+/* Adds the profile 95% intervals of the length-scales (and their
+ * warnings) to a fit r of d made with profile = 0, as grf_fit_run would
+ * have computed them with profile = 1 (o gives the threads and the
+ * progress; the kernel, mean and nugget are r's); nothing for a
+ * nonstationary kernel or a fit already profiled. */
+int grf_fit_profiles(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
+    rq_err *e);
 
 /* Fills m with the fitted model and a copy of the data d (m is freed
  * with grf_model_free). */

@@ -161,6 +161,27 @@ test_profile_and_threads(void)
 		    r3.ell_hi[a];
 	OK(same, "1 and 3 threads: the same estimate, log-likelihood and "
 	    "profile intervals, bit for bit");
+	{
+		/* the profiles added afterwards (grf-fit -k all's winner) */
+		grf_fit r0;
+		int rc;
+		o.profile = 0;
+		o.threads = 2;
+		grf_fit_run(&d, &o, &r0, &e);
+		OK(!r0.profiled && isnan(r0.ell_lo[0]), "profile 0: no intervals");
+		rc = grf_fit_profiles(&d, &o, &r0, &e);
+		same = rc == RQ_OK && r0.profiled && memcmp(r0.theta, r1.theta,
+		    sizeof r0.theta) == 0 && r0.evaluations == r1.evaluations;
+		for (a = 0; a < 2; a++)
+			same &= r0.ell_lo[a] == r1.ell_lo[a] && r0.ell_hi[a] ==
+			    r1.ell_hi[a];
+		OK(same, "a fit without profiles, then grf_fit_profiles = the "
+		    "fit with them, bit for bit (intervals, estimate, %d = %d "
+		    "evaluations)", r0.evaluations, r1.evaluations);
+		OK(grf_fit_profiles(&d, &o, &r0, &e) == RQ_OK && r0.evaluations ==
+		    r1.evaluations, "... and a second call adds nothing");
+		o.profile = 1;
+	}
 	for (a = 0; a < 2; a++) {
 		double ell = exp(r1.theta[1 + a]), se = r1.se_log[1 + a];
 		double wlo = ell * exp(-1.96 * se), whi = ell * exp(1.96 * se);
