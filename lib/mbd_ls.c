@@ -20,6 +20,7 @@
  */
 #include "mbd_int.h"
 
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -45,6 +46,11 @@ typedef struct ls_lu {
 	long cap_l, cap_u, cap_r;
 	SuiteSparse_long *Lp, *Li, *Up, *Ui, *P, *Q, *Rp, *Ri, *cnt;
 	double *Lx, *Ux, *Ud, *Rs, *Rx, *y;
+	/* the rows for the solve: 32-bit column indices (half the index
+	 * traffic; n < 2^31 checked), U's rows reversed so that both sweeps
+	 * run forwards through memory in the order KLU subtracts */
+	int32_t *li, *ui;
+	long cap_li, cap_ui;
 	int ok;             /* the arrays hold the current factors */
 } ls_lu;
 
@@ -159,6 +165,68 @@ split_diag(long n, SuiteSparse_long *p, SuiteSparse_long *i, double *x,
 	p[n] = q;
 }
 
+/* Makes *i hold at least need 32-bit indices; 0, or -1 out of memory. */
+static int
+grow32(int32_t **i, long *cap, long need)
+{
+	if (need <= *cap && *i)
+		return 0;
+	free(*i);
+	*i = malloc((size_t)(need > 0 ? need : 1) * sizeof **i);
+	*cap = *i ? need : 0;
+	return *i ? 0 : -1;
+}
+
+/* The row factors of f in the solve's form: L's column indices as 32
+ * bits; each row of U reversed (values and indices, so that the
+ * backward sweep's dot product walks forwards) with 32-bit indices.
+ * 0, or -1 (out of memory, or n too large for 32 bits). */
+static int
+compact_rows(ls_lu *f, long n)
+{
+	long k, q, nl = f->Lp[n], nu = f->Up[n];
+
+	if (n >= INT32_MAX || grow32(&f->li, &f->cap_li, nl) ||
+	    grow32(&f->ui, &f->cap_ui, nu))
+		return -1;
+	for (q = 0; q < nl; q++)
+		f->li[q] = (int32_t)f->Li[q];
+	for (k = 0; k < n; k++) {
+		long a = f->Up[k], b = f->Up[k + 1] - 1;
+		for (; a < b; a++, b--) {
+			double t = f->Ux[a];
+			f->Ux[a] = f->Ux[b];
+			f->Ux[b] = t;
+			SuiteSparse_long u = f->Ui[a];
+			f->Ui[a] = f->Ui[b];
+			f->Ui[b] = u;
+		}
+	}
+	for (q = 0; q < nu; q++)
+		f->ui[q] = (int32_t)f->Ui[q];
+	return 0;
+}
+
+/* s minus the dot product of x[0..m) with y gathered at ix[0..m), the
+ * subtractions one after another in index order (the same bits as the
+ * plain loop; unrolled by four for fewer branches). */
+static inline double
+row_sub(double s, const double *x, const int32_t *ix, const double *y,
+    long m)
+{
+	long p = 0;
+
+	for (; p + 4 <= m; p += 4) {
+		s -= x[p] * y[ix[p]];
+		s -= x[p + 1] * y[ix[p + 1]];
+		s -= x[p + 2] * y[ix[p + 2]];
+		s -= x[p + 3] * y[ix[p + 3]];
+	}
+	for (; p < m; p++)
+		s -= x[p] * y[ix[p]];
+	return s;
+}
+
 /* Extracts the KLU factors into c->lu (c->lu.ok = 0 when that fails: the
  * solves then go through KLU). */
 static void
@@ -199,6 +267,8 @@ lu_extract(ls_content *c)
 	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
 	to_rows(n, f->Lp, f->Li, f->Lx, f);
 	to_rows(n, f->Up, f->Ui, f->Ux, f);
+	if (compact_rows(f, n))
+		return;
 	f->ok = 1;
 }
 
@@ -292,16 +362,14 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 			y[k] = c->R[i] * bd[i] / f->Rs[k];
 		}
 		for (k = 0; k < c->n; k++) {
-			double s = y[k];
-			for (p = f->Lp[k]; p < f->Lp[k + 1]; p++)
-				s -= f->Lx[p] * y[f->Li[p]];
-			y[k] = s;
+			p = f->Lp[k];
+			y[k] = row_sub(y[k], f->Lx + p, f->li + p, y,
+			    f->Lp[k + 1] - p);
 		}
 		for (k = c->n - 1; k >= 0; k--) {
-			double s = y[k];
-			for (p = f->Up[k + 1] - 1; p >= f->Up[k]; p--)
-				s -= f->Ux[p] * y[f->Ui[p]];
-			y[k] = s / f->Ud[k];
+			p = f->Up[k];
+			y[k] = row_sub(y[k], f->Ux + p, f->ui + p, y,
+			    f->Up[k + 1] - p) / f->Ud[k];
 		}
 		for (k = 0; k < c->n; k++)
 			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
@@ -360,6 +428,8 @@ ls_free(SUNLinearSolver S)
 		free(c->lu.Ri);
 		free(c->lu.Rx);
 		free(c->lu.cnt);
+		free(c->lu.li);
+		free(c->lu.ui);
 		free(c->R);
 		free(c->C);
 		free(c->rmax);
