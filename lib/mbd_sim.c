@@ -393,6 +393,11 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	}
 	mbd_nvec_fast(sim->y);   /* IDA clones its work vectors from y */
 	mbd_nvec_fast(sim->yp);
+	/* IDAGetDky's linear combination runs with the output vector's
+	 * operations: the library's fallback (one N_VLinearSum per
+	 * history vector) was 3 % of a vehicle run */
+	mbd_nvec_fast(sim->wy);
+	mbd_nvec_fast(sim->wyp);
 	memcpy(N_VGetArrayPointer(sim->y), sim->y0, (size_t)sim->n *
 	    sizeof(double));
 	memcpy(N_VGetArrayPointer(sim->yp), sim->yp0, (size_t)sim->n *
