@@ -17,14 +17,27 @@
  * exact; each solve scales the right-hand side by R and the solution by
  * C.  The inner solver does the factorisation (KLU: symbolic analysis
  * once, numeric refactorisation thereafter).
+ *
+ * KLU gets the rows permuted to a zero-free diagonal first (a maximum
+ * transversal, btf_l_maxtrans: Duff, ACM TOMS 7 (1981) 315-330), found
+ * once from the pattern: the GGL matrix's multiplier rows have no
+ * diagonal entry, so AMD's symmetric ordering of A + A^T (which assumes
+ * diagonal pivots) met off-diagonal pivots in the factorisation and the
+ * fill they bring.  KLU's own BTF does the same but also splits the
+ * matrix into its strongly connected blocks, which Andrews' mechanism,
+ * the corner and the slider-crank have (then the factors are KLU's to
+ * solve with, below); the transversal alone keeps one block.  On the
+ * vehicle nnz(L + U) 21.5 k -> 18.8 k.
  */
 #include "mbd_int.h"
 
+#include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <sundials/sundials_linearsolver.h>
+#include <btf.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -60,6 +73,16 @@ typedef struct ls_content {
 	double *R, *C, *rmax, *cmax;
 	int sparse;
 	ls_lu lu;
+	/* the row transversal: row i of A is row match[i] of KLU's matrix,
+	 * row r of KLU's matrix is row minv[r] of A (identity when A is
+	 * structurally singular); mt the transversal found; ri0 the pattern's
+	 * row indices */
+	SuiteSparse_long *match, *minv, *ri0, *mt;
+	double *tmp;
+	long nnz0;
+	int mt_done;        /* the first set-up has chosen */
+	int mt_ok;          /* a full transversal exists */
+	int mt_on;          /* it is in use (else match is the identity) */
 	void (*pre)(void *, double *), (*post)(void *, double *);
 	void *tdata;
 } ls_content;
@@ -236,7 +259,7 @@ lu_extract(ls_content *c)
 	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
 	klu_l_symbolic *Sy = SUNLinSol_KLUGetSymbolic(c->inner);
 	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
-	long n = c->n;
+	long n = c->n, k;
 
 	f->ok = 0;
 	if (!N || !Sy || !Cm || Sy->nblocks != 1 || N->nzoff != 0)
@@ -263,6 +286,9 @@ lu_extract(ls_content *c)
 	    NULL, NULL, NULL, f->P, f->Q, f->Rs, NULL, Cm))
 		return;
 	/* L's unit diagonal dropped, U's into Ud */
+	/* KLU's pivot rows in A's numbering */
+	for (k = 0; k < n; k++)
+		f->P[k] = c->minv[f->P[k]];
 	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
 	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
 	to_rows(n, f->Lp, f->Li, f->Lx, f);
@@ -270,6 +296,109 @@ lu_extract(ls_content *c)
 	if (compact_rows(f, n))
 		return;
 	f->ok = 1;
+}
+
+/* Finds the row transversal of the pattern of A (c->match, minv, ri0)
+ * and makes the identity the renaming (c->match[i] = i); 0, or -1 out of
+ * memory. */
+static int
+transversal_find(ls_content *c, SUNMatrix A)
+{
+	sunindextype *cp = SUNSparseMatrix_IndexPointers(A);
+	sunindextype *ri = SUNSparseMatrix_IndexValues(A);
+	long n = c->n, nnz = (long)cp[n], k, got;
+	SuiteSparse_long *Ap, *Ai, *work;
+	double wk;
+
+	free(c->ri0);
+	c->ri0 = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *c->ri0);
+	Ap = malloc((size_t)(n + 1) * sizeof *Ap);
+	Ai = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *Ai);
+	work = malloc((size_t)(5 * n > 0 ? 5 * n : 1) * sizeof *work);
+	if (!c->ri0 || !Ap || !Ai || !work) {
+		free(Ap);
+		free(Ai);
+		free(work);
+		return -1;
+	}
+	for (k = 0; k <= n; k++)
+		Ap[k] = (SuiteSparse_long)cp[k];
+	for (k = 0; k < nnz; k++)
+		c->ri0[k] = Ai[k] = (SuiteSparse_long)ri[k];
+	got = (long)btf_l_maxtrans(n, n, Ap, Ai, 0, &wk, c->mt, work);
+	free(Ap);
+	free(Ai);
+	free(work);
+	c->nnz0 = nnz;
+	c->mt_ok = got == n;   /* else structurally singular: none */
+	return 0;
+}
+
+/* The renaming: the transversal (use != 0) or the identity. */
+static void
+transversal_use(ls_content *c, int use)
+{
+	long k;
+
+	for (k = 0; k < c->n; k++)
+		c->match[k] = use && c->mt_ok ? c->mt[k] : k;
+	for (k = 0; k < c->n; k++)
+		c->minv[c->match[k]] = k;
+	c->mt_on = use && c->mt_ok;
+}
+
+/* A's row indices renamed by c->match. */
+static void
+transversal_apply(ls_content *c, SUNMatrix A)
+{
+	sunindextype *ri = SUNSparseMatrix_IndexValues(A);
+	long k;
+
+	for (k = 0; k < c->nnz0; k++)
+		ri[k] = (sunindextype)c->match[c->ri0[k]];
+}
+
+/* nnz(L) + nnz(U) of KLU's current factors (LONG_MAX if none). */
+static long
+klu_fill(ls_content *c)
+{
+	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
+
+	return N ? (long)(N->lnz + N->unz) : LONG_MAX;
+}
+
+/* The first KLU set-up: factorised with and without the transversal,
+ * kept with the one of less fill (the other's analysis dropped by
+ * SUNLinSol_KLUReInit).  A's values are not changed by a factorisation. */
+static int
+first_setup(ls_content *c, SUNMatrix A)
+{
+	long nnz, f0, f1;
+	int rc;
+
+	if (transversal_find(c, A))
+		return -1;
+	c->mt_done = 1;
+	transversal_use(c, 1);
+	transversal_apply(c, A);
+	if ((rc = SUNLinSolSetup(c->inner, A)) != 0 || !c->mt_ok)
+		return rc;
+	f1 = klu_fill(c);
+	nnz = c->nnz0;
+	transversal_use(c, 0);
+	transversal_apply(c, A);
+	if (SUNLinSol_KLUReInit(c->inner, A, nnz, SUNKLU_REINIT_PARTIAL) != 0)
+		return -1;
+	if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
+		return rc;
+	f0 = klu_fill(c);
+	if (f0 <= f1)
+		return 0;
+	transversal_use(c, 1);
+	transversal_apply(c, A);
+	if (SUNLinSol_KLUReInit(c->inner, A, nnz, SUNKLU_REINIT_PARTIAL) != 0)
+		return -1;
+	return SUNLinSolSetup(c->inner, A);
 }
 
 static int
@@ -327,8 +456,15 @@ ls_setup(SUNLinearSolver S, SUNMatrix A)
 					v[j * n + i] *= c->rmax[i] * c->cmax[j];
 		}
 	}
-	if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
-		return rc;
+	if (c->sparse && !c->mt_done) {
+		if ((rc = first_setup(c, A)) != 0)
+			return rc;
+	} else {
+		if (c->sparse)
+			transversal_apply(c, A);
+		if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
+			return rc;
+	}
 	if (c->sparse)
 		lu_extract(c);
 	return 0;
@@ -374,8 +510,14 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 		for (k = 0; k < c->n; k++)
 			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
 	} else {
-		for (i = 0; i < c->n; i++)
-			xd[i] = c->R[i] * bd[i];
+		if (c->sparse && c->mt_on) {
+			for (i = 0; i < c->n; i++)
+				c->tmp[c->match[i]] = c->R[i] * bd[i];
+			memcpy(xd, c->tmp, (size_t)c->n * sizeof *xd);
+		} else {
+			for (i = 0; i < c->n; i++)
+				xd[i] = c->R[i] * bd[i];
+		}
 		if ((rc = SUNLinSolSolve(c->inner, A, x, x, tol)) != 0)
 			return rc;
 		for (i = 0; i < c->n; i++)
@@ -430,6 +572,11 @@ ls_free(SUNLinearSolver S)
 		free(c->lu.cnt);
 		free(c->lu.li);
 		free(c->lu.ui);
+		free(c->match);
+		free(c->mt);
+		free(c->minv);
+		free(c->ri0);
+		free(c->tmp);
 		free(c->R);
 		free(c->C);
 		free(c->rmax);
@@ -459,9 +606,18 @@ mbd_ls_new(SUNLinearSolver inner, long n, int sparse, SUNContext ctx)
 		c->C = malloc((size_t)n * sizeof *c->C);
 		c->rmax = malloc((size_t)n * sizeof *c->rmax);
 		c->cmax = malloc((size_t)n * sizeof *c->cmax);
+		c->match = malloc((size_t)n * sizeof *c->match);
+		c->mt = malloc((size_t)n * sizeof *c->mt);
+		c->minv = malloc((size_t)n * sizeof *c->minv);
+		c->tmp = malloc((size_t)n * sizeof *c->tmp);
 	}
-	if (!c || !c->R || !c->C || !c->rmax || !c->cmax) {
+	if (!c || !c->R || !c->C || !c->rmax || !c->cmax || !c->match ||
+	    !c->mt || !c->minv || !c->tmp) {
 		if (c) {
+			free(c->match);
+			free(c->mt);
+			free(c->minv);
+			free(c->tmp);
 			free(c->R);
 			free(c->C);
 			free(c->rmax);
