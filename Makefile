@@ -72,6 +72,15 @@ $(O)/lib/%.o: lib/%.c $(wildcard lib/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
+# IDA's vector kernels (lib/mbd_nvec.c): GCC's -O2 cost model ("very
+# cheap") leaves their element-wise loops scalar, which need a run-time
+# overlap check; vectorised they compute the same products and sums
+# element by element, so the same bits (the reductions stay in order).
+# Vehicle on the Belgian road: 2.39 -> 2.30 G instructions.
+ifneq ($(findstring Free Software Foundation,$(shell $(CC) --version 2>/dev/null)),)
+$(O)/lib/mbd_nvec.o: ALL_CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
+endif
+
 $(O)/libroaduq.a: $(LIBOBJ)
 	@rm -f $@
 	ar rcs $@ $^
