@@ -72,13 +72,15 @@ $(O)/lib/%.o: lib/%.c $(wildcard lib/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
-# IDA's vector kernels (lib/mbd_nvec.c): GCC's -O2 cost model ("very
-# cheap") leaves their element-wise loops scalar, which need a run-time
-# overlap check; vectorised they compute the same products and sums
-# element by element, so the same bits (the reductions stay in order).
-# Vehicle on the Belgian road: 2.39 -> 2.30 G instructions.
+# The library's element-wise loops vectorised under GCC: its -O2 cost
+# model ("very cheap") leaves scalar every loop that needs a run-time
+# overlap check, IDA's vector kernels (lib/mbd_nvec.c) among them.  The
+# vector code does the same IEEE operations element by element and GCC
+# reorders no floating-point sum without -ffast-math, so the bits are the
+# same (the vehicle's outputs, grf-fit's and grf-sample's compared).
+# Vehicle on the Belgian road: 2.39 -> 2.20 G instructions (BENCHMARKS.md).
 ifneq ($(findstring Free Software Foundation,$(shell $(CC) --version 2>/dev/null)),)
-$(O)/lib/mbd_nvec.o: ALL_CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
+$(O)/lib/%.o: ALL_CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
 endif
 
 $(O)/libroaduq.a: $(LIBOBJ)
