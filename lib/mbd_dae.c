@@ -572,7 +572,7 @@ assemble(mbd_dae *d, double t, double cj, const double *y, const double *yp)
 		bb[0] = s->mk[f->mi].body;
 		bb[1] = f->mj >= 0 ? s->mk[f->mj].body : MBD_GROUND;
 		if (mbd_force_eval(s, f, mbd_dae_bstate(d, bb[0]),
-		    mbd_dae_bstate(d, bb[1]), t, 1, &o) != 0) {
+		    mbd_dae_bstate(d, bb[1]), t, MBD_FE_JAC, &o) != 0) {
 			memset(o.dQdx, 0, sizeof o.dQdx);
 			memset(o.dQdv, 0, sizeof o.dQdv);
 			rc = 1;

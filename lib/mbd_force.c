@@ -116,7 +116,7 @@ blk_add(double (*K)[12], int r0, int c0, double s, const double *X)
 static int
 spring_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
     const mbd_bstate *bi, const mbd_bstate *bj, double t, int jac,
-    mbd_force_out *o)
+    int want_pe, mbd_force_out *o)
 {
 	mbd_prim sp = { .kind = PR_SPH, .nrow = 3 };
 	mbd_prim_out s;
@@ -149,7 +149,7 @@ spring_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
 			D[b] += n[k] * s.jac[k][b];
 		o->Q[b] = -ften * D[b];
 	}
-	o->pe = mbd_fn_integral(&f->k[0], defl);
+	o->pe = want_pe ? mbd_fn_integral(&f->k[0], defl) : 0;
 	o->val[0] = ften;
 	o->val[1] = defl;
 	o->val[2] = len;
@@ -212,7 +212,7 @@ x12_rowscale_neg(mat3x12 O, const double *s, mat3x12 M)
 static void
 bushing_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
     const mbd_bstate *bi, const mbd_bstate *bj, double t, int jac,
-    mbd_force_out *o)
+    int want_pe, mbd_force_out *o)
 {
 	mbd_prim sp = { .kind = PR_SPH, .nrow = 3 };
 	mbd_prim_out s;
@@ -269,7 +269,7 @@ bushing_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
 	v3_scale(u, -1, u);
 	m3t_mul_v(o->Q + 9, bj->A, u);
 	o->pe = 0;
-	for (a = 0; a < 6; a++)
+	for (a = 0; want_pe && a < 6; a++)
 		o->pe += mbd_fn_integral(&f->k[a], a < 3 ? x[a] : th[a - 3]);
 	v3_copy(o->val, F);
 	v3_copy(o->val + 3, T);
@@ -516,12 +516,14 @@ mbd_force_eval(const mbd_system *s, const mbd_force *f, const mbd_bstate *bi,
 
 	switch (f->type) {
 	case FT_SPRING:
-		return spring_eval(f, mi, mj, bi, bj, t, jac, o);
+		return spring_eval(f, mi, mj, bi, bj, t, jac & MBD_FE_JAC,
+		    jac & MBD_FE_PE, o);
 	case FT_BUSHING:
-		bushing_eval(f, mi, mj, bi, bj, t, jac, o);
+		bushing_eval(f, mi, mj, bi, bj, t, jac & MBD_FE_JAC,
+		    jac & MBD_FE_PE, o);
 		return 0;
 	default:
-		load_eval(f, mi, mj, bi, bj, t, jac, o);
+		load_eval(f, mi, mj, bi, bj, t, jac & MBD_FE_JAC, o);
 		return 0;
 	}
 }

@@ -240,9 +240,15 @@ typedef struct mbd_force_out {
 	double val[12];      /* reported quantities (see mbd_force_eval) */
 } mbd_force_out;
 
-/* Evaluates force element f (bodies of its markers) at time t.  jac:
- * also dQdx and dQdv.  Returns 0, or 1 when the element is singular in
- * this state (a spring of zero length). */
+/* mbd_force_eval's requests beyond Q and val */
+#define MBD_FE_JAC 1    /* dQdx and dQdv */
+#define MBD_FE_PE  2    /* the potential energy pe (else pe = 0: the
+                         * residual and the Jacobian do not need it, and
+                         * a bushing's is six integrals of its curves) */
+
+/* Evaluates force element f (bodies of its markers) at time t.  jac: a
+ * set of MBD_FE_* flags.  Returns 0, or 1 when the element is singular
+ * in this state (a spring of zero length). */
 int mbd_force_eval(const mbd_system *s, const mbd_force *f,
     const mbd_bstate *bi, const mbd_bstate *bj, double t, int jac,
     mbd_force_out *o);

@@ -320,7 +320,7 @@ energy(const mbd_system *s, mbd_dae *d, double t, int comp)
 		mbd_force_out o;
 		int bj = f->mj >= 0 ? s->mk[f->mj].body : MBD_GROUND;
 		if (mbd_force_eval(s, f, mbd_dae_bstate(d, s->mk[f->mi].body),
-		    mbd_dae_bstate(d, bj), t, 0, &o) == 0)
+		    mbd_dae_bstate(d, bj), t, MBD_FE_PE, &o) == 0)
 			pe += o.pe;
 		else
 			pe = NAN;

@@ -95,17 +95,18 @@ check_force(const char *what, mbd_system *s, mbd_force *f, double rscale,
 	for (trial = 0; trial < 4; trial++) {
 		random_state(&bi, rscale);
 		random_state(&bj, rscale);
-		OK(mbd_force_eval(s, f, &bi, &bj, 0.4, 1, &o) == 0, "%s #%d: "
+		OK(mbd_force_eval(s, f, &bi, &bj, 0.4, MBD_FE_JAC | MBD_FE_PE,
+		    &o) == 0, "%s #%d: "
 		    "evaluates", what, trial);
 		for (vel = 0; vel < 2; vel++) {
 			double worst = 0, h = vel ? HV : H;
 			for (c = 0; c < 12; c++) {
 				a = bi; b = bj;
 				nudge(&a, &b, c, h, vel);
-				mbd_force_eval(s, f, &a, &b, 0.4, 0, &op);
+				mbd_force_eval(s, f, &a, &b, 0.4, MBD_FE_PE, &op);
 				a = bi; b = bj;
 				nudge(&a, &b, c, -h, vel);
-				mbd_force_eval(s, f, &a, &b, 0.4, 0, &om);
+				mbd_force_eval(s, f, &a, &b, 0.4, MBD_FE_PE, &om);
 				for (r = 0; r < 12; r++) {
 					double fd = (op.Q[r] - om.Q[r]) / (2 * h);
 					double an = vel ? o.dQdv[r][c] : o.dQdx[r][c];
@@ -120,10 +121,10 @@ check_force(const char *what, mbd_system *s, mbd_force *f, double rscale,
 			for (c = 0; c < 12; c++) {
 				a = bi; b = bj;
 				nudge(&a, &b, c, H, 0);
-				mbd_force_eval(s, f, &a, &b, 0.4, 0, &op);
+				mbd_force_eval(s, f, &a, &b, 0.4, MBD_FE_PE, &op);
 				a = bi; b = bj;
 				nudge(&a, &b, c, -H, 0);
-				mbd_force_eval(s, f, &a, &b, 0.4, 0, &om);
+				mbd_force_eval(s, f, &a, &b, 0.4, MBD_FE_PE, &om);
 				worst = fmax(worst, relerr(o.Q[c], -(op.pe - om.pe) /
 				    (2 * H)));
 			}
