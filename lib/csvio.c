@@ -589,15 +589,47 @@ exact_digits(uint64_t M, int E, int P, uint64_t *Dout, int *X)
 	return ok;
 }
 
-/* The P decimal digits of D into d. */
+static const char digit_pairs[201] =
+	"00010203040506070809101112131415161718192021222324252627282930313233"
+	"34353637383940414243444546474849505152535455565758596061626364656667"
+	"6869707172737475767778798081828384858687888990919293949596979899";
+
+/* The 8 decimal digits of u < 10^8 into d, two at a time */
 static void
-put_digits(char *d, uint64_t D, int P)
+put8(char *d, uint32_t u)
 {
 	int i;
 
-	for (i = P - 1; i >= 0; i--) {
-		d[i] = (char)('0' + (int)(D % 10));
-		D /= 10;
+	for (i = 6; i >= 0; i -= 2) {
+		uint32_t q = u / 100, k = 2 * (u - 100 * q);
+		d[i] = digit_pairs[k];
+		d[i + 1] = digit_pairs[k + 1];
+		u = q;
+	}
+}
+
+/* The P (15..17) decimal digits of D < 10^P into d: the last 8, the 8
+ * before them and the first P - 16 as two independent chains of
+ * divisions by 100 (a chain of 17 divisions by 10 was a third of the
+ * formatting's time). */
+static void
+put_digits(char *d, uint64_t D, int P)
+{
+	uint64_t hi = D / 100000000;
+	uint32_t lo = (uint32_t)(D - hi * 100000000);
+	uint32_t top = (uint32_t)(hi / 100000000);
+	char t[8];
+	int n = P - 8;
+
+	put8(d + n, lo);
+	put8(t, (uint32_t)(hi - (uint64_t)top * 100000000));
+	/* the digits before the last 8: from t, and (P = 17) top */
+	if (n >= 8) {
+		memcpy(d + n - 8, t, 8);
+		if (n > 8)
+			d[0] = (char)('0' + top);
+	} else {
+		memcpy(d, t + 8 - n, (size_t)n);
 	}
 }
 
@@ -619,6 +651,14 @@ csvio_fmt_double(char *buf, double v)
 		return sprintf(buf, "nan");
 	if (isinf(v))
 		return sprintf(buf, v > 0 ? "inf" : "-inf");
+	if (v == 0) {   /* "%.15g" of +-0, without printf (a channel at rest) */
+		if (signbit(v)) {
+			memcpy(buf, "-0", 3);
+			return 2;
+		}
+		memcpy(buf, "0", 2);
+		return 1;
+	}
 	{
 		uint64_t bits, M, D = 0;
 		int E, ok = -1;
