@@ -100,6 +100,7 @@ struct mbd_vehicle {
 	int max_order;
 	vh_tirectx tctx[4];
 	vh_corner corner[4];
+	int belt[4];          /* the belts' body indices (road check) */
 };
 
 enum { P_NUM, P_VEC, P_TAB, P_INT };
@@ -1617,6 +1618,7 @@ mbd_vehicle_build(mbd_vehicle *v, const road *rd, const mbd_vehicle_run *r,
 		v->tctx[c].rd = rd;
 		snprintf(nm, sizeof nm, "%s_tire", cname[c]);
 		snprintf(b0, sizeof b0, "%s_belt", cname[c]);
+		v->belt[c] = mbd_body_find(s, b0);
 		{
 			double s0[TIRE_NSTATE] = { 0 };
 			if ((rc = mbd_system_add_user(s, nm, tb, 1,
@@ -1834,15 +1836,14 @@ mbd_vehicle_road_check(const mbd_vehicle *v, const mbd_system *s,
     const mbd_sim *sim, rq_err *e)
 {
 	double box[4];
-	char nm[32];
 	int c, w;
 
+	(void)s;
 	for (c = 0; c < 4; c++) {
 		mbd_ubody b;
 		tire_in in = { .c = { 0 } };
 
-		snprintf(nm, sizeof nm, "%s_belt", cname[c]);
-		if (mbd_sim_body(sim, mbd_body_find(s, nm), &b) != RQ_OK)
+		if (mbd_sim_body(sim, v->belt[c], &b) != RQ_OK)
 			continue;
 		v3_copy(in.c, b.r);
 		memcpy(in.A, b.A, sizeof in.A);

@@ -785,10 +785,12 @@ tire_footprint(const tire_params *p, const tire_in *in, double box[4])
 		double y = in->c[1] + pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
 		    pn->rho[k] * ew[1];
 
-		box[0] = fmin(box[0], x);
-		box[1] = fmax(box[1], x);
-		box[2] = fmin(box[2], y);
-		box[3] = fmax(box[3], y);
+		/* fmin and fmax for these finite numbers, inline (libm's
+		 * calls were most of a row's road check) */
+		box[0] = x < box[0] ? x : box[0];
+		box[1] = x > box[1] ? x : box[1];
+		box[2] = y < box[2] ? y : box[2];
+		box[3] = y > box[3] ? y : box[3];
 	}
 	return 0;
 }
