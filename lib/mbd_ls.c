@@ -64,6 +64,17 @@ typedef struct ls_lu {
 	 * run forwards through memory in the order KLU subtracts */
 	int32_t *li, *ui;
 	long cap_li, cap_ui;
+	/* klu_l_extract's output as it comes (rL*, rU*, rP, rQ), the
+	 * pattern the maps were made for (s*), and the maps from its
+	 * positions to the rows' (mapL; mapU, -1 - k for U's diagonal k):
+	 * a refactorisation keeps the pattern, and its values are then
+	 * scattered instead of sorted */
+	SuiteSparse_long *rLp, *rLi, *rUp, *rUi, *rP, *rQ;
+	SuiteSparse_long *sLp, *sLi, *sUp, *sUi, *sP, *sQ;
+	double *rLx, *rUx;
+	long *mapL, *mapU;
+	long cap_rl, cap_ru;
+	int mapped;
 	int ok;             /* the arrays hold the current factors */
 } ls_lu;
 
@@ -250,6 +261,89 @@ row_sub(double s, const double *x, const int32_t *ix, const double *y,
 	return s;
 }
 
+/* Makes the raw and saved arrays hold need entries (L: which 0, U: 1);
+ * 0, or -1 out of memory. */
+static int
+grow_raw(ls_lu *f, int which, long need)
+{
+	SuiteSparse_long **ri = which ? &f->rUi : &f->rLi;
+	SuiteSparse_long **si = which ? &f->sUi : &f->sLi;
+	double **rx = which ? &f->rUx : &f->rLx;
+	long **map = which ? &f->mapU : &f->mapL;
+	long *cap = which ? &f->cap_ru : &f->cap_rl;
+
+	if (need <= *cap && *ri && *si && *rx && *map)
+		return 0;
+	free(*ri);
+	free(*si);
+	free(*rx);
+	free(*map);
+	*ri = malloc((size_t)need * sizeof **ri);
+	*si = malloc((size_t)need * sizeof **si);
+	*rx = malloc((size_t)need * sizeof **rx);
+	*map = malloc((size_t)need * sizeof **map);
+	f->mapped = 0;
+	*cap = *ri && *si && *rx && *map ? need : 0;
+	return *cap ? 0 : -1;
+}
+
+static int
+same_longs(const SuiteSparse_long *a, const SuiteSparse_long *b, long n)
+{
+	return memcmp(a, b, (size_t)n * sizeof *a) == 0;
+}
+
+/* The rows' arrays of f from the raw factors: L's unit diagonal dropped,
+ * U's into Ud, by rows (to_rows), U's rows reversed (compact_rows); run
+ * on the entries' positions (1-based, 0: none) to make the maps. */
+static int
+lu_map(ls_content *c)
+{
+	ls_lu *f = &c->lu;
+	long n = c->n, nl = (long)f->rLp[n], nu = (long)f->rUp[n], k, q;
+
+	memcpy(f->Lp, f->rLp, (size_t)(n + 1) * sizeof *f->Lp);
+	memcpy(f->Up, f->rUp, (size_t)(n + 1) * sizeof *f->Up);
+	memcpy(f->Li, f->rLi, (size_t)nl * sizeof *f->Li);
+	memcpy(f->Ui, f->rUi, (size_t)nu * sizeof *f->Ui);
+	for (q = 0; q < nl; q++)
+		f->Lx[q] = (double)(q + 1);
+	for (q = 0; q < nu; q++)
+		f->Ux[q] = (double)(q + 1);
+	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
+	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
+	to_rows(n, f->Lp, f->Li, f->Lx, f);
+	to_rows(n, f->Up, f->Ui, f->Ux, f);
+	if (compact_rows(f, n))
+		return -1;
+	for (q = 0; q < nl; q++)
+		f->mapL[q] = -1;        /* the unit diagonal */
+	for (q = 0; q < nu; q++)
+		f->mapU[q] = -1;
+	for (q = 0; q < (long)f->Lp[n]; q++)
+		f->mapL[(long)f->Lx[q] - 1] = q;
+	for (q = 0; q < (long)f->Up[n]; q++)
+		f->mapU[(long)f->Ux[q] - 1] = q;
+	for (k = 0; k < n; k++) {
+		if (f->Ud[k] == 0)
+			return -1;      /* no diagonal: not KLU's U */
+		f->mapU[(long)f->Ud[k] - 1] = -1 - k;
+	}
+	memcpy(f->sLp, f->rLp, (size_t)(n + 1) * sizeof *f->sLp);
+	memcpy(f->sUp, f->rUp, (size_t)(n + 1) * sizeof *f->sUp);
+	memcpy(f->sLi, f->rLi, (size_t)nl * sizeof *f->sLi);
+	memcpy(f->sUi, f->rUi, (size_t)nu * sizeof *f->sUi);
+	memcpy(f->sP, f->rP, (size_t)n * sizeof *f->sP);
+	memcpy(f->sQ, f->rQ, (size_t)n * sizeof *f->sQ);
+	/* KLU's pivot rows in A's numbering */
+	for (k = 0; k < n; k++) {
+		f->P[k] = c->minv[f->rP[k]];
+		f->Q[k] = f->rQ[k];
+	}
+	f->mapped = 1;
+	return 0;
+}
+
 /* Extracts the KLU factors into c->lu (c->lu.ok = 0 when that fails: the
  * solves then go through KLU). */
 static void
@@ -259,14 +353,15 @@ lu_extract(ls_content *c)
 	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
 	klu_l_symbolic *Sy = SUNLinSol_KLUGetSymbolic(c->inner);
 	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
-	long n = c->n, k;
+	long n = c->n, nl, nu, q;
 
 	f->ok = 0;
 	if (!N || !Sy || !Cm || Sy->nblocks != 1 || N->nzoff != 0)
 		return;
 	if (grow(&f->Li, &f->Lx, &f->cap_l, N->lnz) ||
 	    grow(&f->Ui, &f->Ux, &f->cap_u, N->unz) ||
-	    grow(&f->Ri, &f->Rx, &f->cap_r, N->lnz > N->unz ? N->lnz : N->unz))
+	    grow(&f->Ri, &f->Rx, &f->cap_r, N->lnz > N->unz ? N->lnz : N->unz) ||
+	    grow_raw(f, 0, N->lnz) || grow_raw(f, 1, N->unz))
 		return;
 	if (!f->Lp) {
 		f->Lp = malloc((size_t)(n + 1) * sizeof *f->Lp);
@@ -278,23 +373,42 @@ lu_extract(ls_content *c)
 		f->y = malloc((size_t)n * sizeof *f->y);
 		f->Rp = malloc((size_t)(n + 1) * sizeof *f->Rp);
 		f->cnt = malloc((size_t)(n + 1) * sizeof *f->cnt);
+		f->rLp = malloc((size_t)(n + 1) * sizeof *f->rLp);
+		f->rUp = malloc((size_t)(n + 1) * sizeof *f->rUp);
+		f->sLp = malloc((size_t)(n + 1) * sizeof *f->sLp);
+		f->sUp = malloc((size_t)(n + 1) * sizeof *f->sUp);
+		f->rP = malloc((size_t)n * sizeof *f->rP);
+		f->rQ = malloc((size_t)n * sizeof *f->rQ);
+		f->sP = malloc((size_t)n * sizeof *f->sP);
+		f->sQ = malloc((size_t)n * sizeof *f->sQ);
 	}
 	if (!f->Lp || !f->Up || !f->P || !f->Q || !f->Ud || !f->Rs || !f->y ||
-	    !f->Rp || !f->cnt)
+	    !f->Rp || !f->cnt || !f->rLp || !f->rUp || !f->sLp || !f->sUp ||
+	    !f->rP || !f->rQ || !f->sP || !f->sQ)
 		return;
-	if (!klu_l_extract(N, Sy, f->Lp, f->Li, f->Lx, f->Up, f->Ui, f->Ux,
-	    NULL, NULL, NULL, f->P, f->Q, f->Rs, NULL, Cm))
+	if (!klu_l_extract(N, Sy, f->rLp, f->rLi, f->rLx, f->rUp, f->rUi,
+	    f->rUx, NULL, NULL, NULL, f->rP, f->rQ, f->Rs, NULL, Cm))
 		return;
-	/* L's unit diagonal dropped, U's into Ud */
-	/* KLU's pivot rows in A's numbering */
-	for (k = 0; k < n; k++)
-		f->P[k] = c->minv[f->P[k]];
-	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
-	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
-	to_rows(n, f->Lp, f->Li, f->Lx, f);
-	to_rows(n, f->Up, f->Ui, f->Ux, f);
-	if (compact_rows(f, n))
-		return;
+	nl = (long)f->rLp[n];
+	nu = (long)f->rUp[n];
+	if (!(f->mapped && same_longs(f->rLp, f->sLp, n + 1) &&
+	    same_longs(f->rUp, f->sUp, n + 1) && same_longs(f->rLi, f->sLi, nl) &&
+	    same_longs(f->rUi, f->sUi, nu) && same_longs(f->rP, f->sP, n) &&
+	    same_longs(f->rQ, f->sQ, n))) {
+		f->mapped = 0;
+		if (lu_map(c))
+			return;
+	}
+	for (q = 0; q < nl; q++)
+		if (f->mapL[q] >= 0)
+			f->Lx[f->mapL[q]] = f->rLx[q];
+	for (q = 0; q < nu; q++) {
+		long t = f->mapU[q];
+		if (t >= 0)
+			f->Ux[t] = f->rUx[q];
+		else
+			f->Ud[-1 - t] = f->rUx[q];
+	}
 	f->ok = 1;
 }
 
@@ -572,6 +686,22 @@ ls_free(SUNLinearSolver S)
 		free(c->lu.cnt);
 		free(c->lu.li);
 		free(c->lu.ui);
+		free(c->lu.rLp);
+		free(c->lu.rLi);
+		free(c->lu.rLx);
+		free(c->lu.rUp);
+		free(c->lu.rUi);
+		free(c->lu.rUx);
+		free(c->lu.rP);
+		free(c->lu.rQ);
+		free(c->lu.sLp);
+		free(c->lu.sLi);
+		free(c->lu.sUp);
+		free(c->lu.sUi);
+		free(c->lu.sP);
+		free(c->lu.sQ);
+		free(c->lu.mapL);
+		free(c->lu.mapU);
 		free(c->match);
 		free(c->mt);
 		free(c->minv);
