@@ -38,7 +38,7 @@ PKG_LIBS   := $(shell pkg-config --libs zlib lapacke openblas fftw3 2>/dev/null 
                 echo -lz -llapacke -lopenblas -lfftw3)
 SUNDIALS_LIBS = -lsundials_ida -lsundials_nvecserial -lsundials_sunmatrixdense \
                 -lsundials_sunlinsoldense -lsundials_sunmatrixsparse \
-                -lsundials_sunlinsolklu -lklu -lbtf
+                -lsundials_sunlinsolklu -lklu -lbtf -lamd
 WARN    = -Wall -Wextra -Wshadow -Wmissing-prototypes -Wstrict-prototypes \
           -Wpointer-arith -Wformat=2
 ifeq ($(WERROR),1)

@@ -37,6 +37,7 @@
 #include <string.h>
 
 #include <sundials/sundials_linearsolver.h>
+#include <amd.h>
 #include <btf.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
@@ -91,6 +92,7 @@ typedef struct ls_content {
 	SuiteSparse_long *match, *minv, *ri0, *mt;
 	double *tmp;
 	long nnz0;
+	double dense;       /* AMD's dense-row threshold in use */
 	int mt_done;        /* the first set-up has chosen */
 	int mt_ok;          /* a full transversal exists */
 	int mt_on;          /* it is in use (else match is the identity) */
@@ -481,38 +483,76 @@ klu_fill(ls_content *c)
 	return N ? (long)(N->lnz + N->unz) : LONG_MAX;
 }
 
-/* The first KLU set-up: factorised with and without the transversal,
- * kept with the one of less fill (the other's analysis dropped by
- * SUNLinSol_KLUReInit).  A's values are not changed by a factorisation. */
+/* AMD's dense-row thresholds the first set-up tries (AMD_DENSE: rows
+ * and columns of more than dense sqrt(n) entries are ordered last):
+ * AMD's default, and half of it.  The vehicle's chassis couples to a
+ * hundred unknowns or more; at half the default its rows go last and
+ * nnz(L + U) falls 18.8 k -> 16.8 k. */
+static const double ls_dense[] = { AMD_DEFAULT_DENSE, AMD_DEFAULT_DENSE / 2 };
+
+/* KLU's user ordering (Common->ordering = 3): AMD with the dense-row
+ * threshold at Common->user_data; returns AMD's nnz(L) estimate, 0 on
+ * failure (klu_l_analyze's contract). */
+static SuiteSparse_long
+amd_dense_order(SuiteSparse_long n, SuiteSparse_long *Ap,
+    SuiteSparse_long *Ai, SuiteSparse_long *Perm, klu_l_common *Cm)
+{
+	double Control[AMD_CONTROL], Info[AMD_INFO];
+
+	amd_l_defaults(Control);
+	Control[AMD_DENSE] = *(const double *)Cm->user_data;
+	if (amd_l_order(n, Ap, Ai, Perm, Control, Info) < AMD_OK)
+		return 0;
+	return (SuiteSparse_long)Info[AMD_LNZ] + n;
+}
+
+/* One trial of the first set-up: the transversal or not (k / 2) and
+ * AMD's dense threshold ls_dense[k % 2]; a fresh analysis unless first
+ * (SUNLinSol_KLUReInit). */
+static int
+setup_trial(ls_content *c, SUNMatrix A, int k, int first)
+{
+	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
+
+	transversal_use(c, k / 2);
+	transversal_apply(c, A);
+	c->dense = ls_dense[k % 2];
+	Cm->ordering = 3;
+	Cm->user_order = amd_dense_order;
+	Cm->user_data = &c->dense;
+	if (!first && SUNLinSol_KLUReInit(c->inner, A, c->nnz0,
+	    SUNKLU_REINIT_PARTIAL) != 0)
+		return -1;
+	return SUNLinSolSetup(c->inner, A);
+}
+
+/* The first KLU set-up: factorised without and with the transversal,
+ * each with AMD's default and half dense threshold, and kept with the
+ * one of least fill (the identity and the default on ties; the others'
+ * analyses dropped by SUNLinSol_KLUReInit).  A's values are not changed
+ * by a factorisation. */
 static int
 first_setup(ls_content *c, SUNMatrix A)
 {
-	long nnz, f0, f1;
-	int rc;
+	long fill, best = LONG_MAX;
+	int rc, k, kbest = 0, last = -1;
 
 	if (transversal_find(c, A))
 		return -1;
 	c->mt_done = 1;
-	transversal_use(c, 1);
-	transversal_apply(c, A);
-	if ((rc = SUNLinSolSetup(c->inner, A)) != 0 || !c->mt_ok)
-		return rc;
-	f1 = klu_fill(c);
-	nnz = c->nnz0;
-	transversal_use(c, 0);
-	transversal_apply(c, A);
-	if (SUNLinSol_KLUReInit(c->inner, A, nnz, SUNKLU_REINIT_PARTIAL) != 0)
-		return -1;
-	if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
-		return rc;
-	f0 = klu_fill(c);
-	if (f0 <= f1)
-		return 0;
-	transversal_use(c, 1);
-	transversal_apply(c, A);
-	if (SUNLinSol_KLUReInit(c->inner, A, nnz, SUNKLU_REINIT_PARTIAL) != 0)
-		return -1;
-	return SUNLinSolSetup(c->inner, A);
+	for (k = 0; k < 4; k++) {
+		if (k >= 2 && !c->mt_ok)
+			break;
+		if ((rc = setup_trial(c, A, k, last < 0)) != 0)
+			return rc;
+		last = k;
+		fill = klu_fill(c);
+		if (fill < best) {
+			best = fill;
+			kbest = k;
+		}
+	}
+	return kbest == last ? 0 : setup_trial(c, A, kbest, 0);
 }
 
 static int
