@@ -445,7 +445,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 		/* AMD ordering without the block triangular form: the iteration
 		 * matrix is one irreducible block, and AMD gives the least fill
 		 * here (Andrews: nnz(L + U) 2984 against 4688 with the default
-		 * COLAMD + BTF) */
+		 * COLAMD + BTF); mbd_ls's first set-up then picks AMD's variant
+		 * (row transversal, dense threshold) of least fill */
 		if (kl && SUNLinSol_KLUSetOrdering(kl, MBD_KLU_AMD) != SUNLS_SUCCESS) {
 			SUNLinSolFree(kl);
 			kl = NULL;
