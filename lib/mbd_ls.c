@@ -31,6 +31,7 @@
  */
 #include "mbd_int.h"
 
+#include <float.h>
 #include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -126,11 +127,22 @@ ls_initialize(SUNLinearSolver S)
 static double
 pow2_rsqrt(double m)
 {
+	double y;
 	int ex;
 
 	if (!(m > 0) || !isfinite(m))
 		return 1;
-	frexp(1 / sqrt(m), &ex);
+	y = 1 / sqrt(m);
+	if (y >= DBL_MIN) {
+		/* a normal y: its exponent bits alone (frexp and ldexp were
+		 * calls, 100 k a run) */
+		uint64_t b;
+		memcpy(&b, &y, sizeof b);
+		b &= (uint64_t)0x7ff << 52;
+		memcpy(&y, &b, sizeof y);
+		return y;
+	}
+	frexp(y, &ex);
 	return ldexp(1.0, ex - 1);
 }
 
