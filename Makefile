@@ -38,7 +38,7 @@ PKG_LIBS   := $(shell pkg-config --libs zlib lapacke openblas fftw3 2>/dev/null 
                 echo -lz -llapacke -lopenblas -lfftw3)
 SUNDIALS_LIBS = -lsundials_ida -lsundials_nvecserial -lsundials_sunmatrixdense \
                 -lsundials_sunlinsoldense -lsundials_sunmatrixsparse \
-                -lsundials_sunlinsolklu -lklu
+                -lsundials_sunlinsolklu -lklu -lbtf -lamd
 WARN    = -Wall -Wextra -Wshadow -Wmissing-prototypes -Wstrict-prototypes \
           -Wpointer-arith -Wformat=2
 ifeq ($(WERROR),1)
@@ -71,6 +71,17 @@ all: $(addprefix $(BIN)/,$(PROGS))
 $(O)/lib/%.o: lib/%.c $(wildcard lib/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+# The library's element-wise loops vectorised under GCC: its -O2 cost
+# model ("very cheap") leaves scalar every loop that needs a run-time
+# overlap check, IDA's vector kernels (lib/mbd_nvec.c) among them.  The
+# vector code does the same IEEE operations element by element and GCC
+# reorders no floating-point sum without -ffast-math, so the bits are the
+# same (the vehicle's outputs, grf-fit's and grf-sample's compared).
+# Vehicle on the Belgian road: 2.39 -> 2.20 G instructions (BENCHMARKS.md).
+ifneq ($(findstring Free Software Foundation,$(shell $(CC) --version 2>/dev/null)),)
+$(O)/lib/%.o: ALL_CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
+endif
 
 $(O)/libroaduq.a: $(LIBOBJ)
 	@rm -f $@

@@ -17,13 +17,29 @@
  * exact; each solve scales the right-hand side by R and the solution by
  * C.  The inner solver does the factorisation (KLU: symbolic analysis
  * once, numeric refactorisation thereafter).
+ *
+ * KLU gets the rows permuted to a zero-free diagonal first (a maximum
+ * transversal, btf_l_maxtrans: Duff, ACM TOMS 7 (1981) 315-330), found
+ * once from the pattern: the GGL matrix's multiplier rows have no
+ * diagonal entry, so AMD's symmetric ordering of A + A^T (which assumes
+ * diagonal pivots) met off-diagonal pivots in the factorisation and the
+ * fill they bring.  KLU's own BTF does the same but also splits the
+ * matrix into its strongly connected blocks, which Andrews' mechanism,
+ * the corner and the slider-crank have (then the factors are KLU's to
+ * solve with, below); the transversal alone keeps one block.  On the
+ * vehicle nnz(L + U) 21.5 k -> 18.8 k.
  */
 #include "mbd_int.h"
 
+#include <float.h>
+#include <limits.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <sundials/sundials_linearsolver.h>
+#include <amd.h>
+#include <btf.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -45,6 +61,22 @@ typedef struct ls_lu {
 	long cap_l, cap_u, cap_r;
 	SuiteSparse_long *Lp, *Li, *Up, *Ui, *P, *Q, *Rp, *Ri, *cnt;
 	double *Lx, *Ux, *Ud, *Rs, *Rx, *y;
+	/* the rows for the solve: 32-bit column indices (half the index
+	 * traffic; n < 2^31 checked), U's rows reversed so that both sweeps
+	 * run forwards through memory in the order KLU subtracts */
+	int32_t *li, *ui;
+	long cap_li, cap_ui;
+	/* klu_l_extract's output as it comes (rL*, rU*, rP, rQ), the
+	 * pattern the maps were made for (s*), and the maps from its
+	 * positions to the rows' (mapL; mapU, -1 - k for U's diagonal k):
+	 * a refactorisation keeps the pattern, and its values are then
+	 * scattered instead of sorted */
+	SuiteSparse_long *rLp, *rLi, *rUp, *rUi, *rP, *rQ;
+	SuiteSparse_long *sLp, *sLi, *sUp, *sUi, *sP, *sQ;
+	double *rLx, *rUx;
+	long *mapL, *mapU;
+	long cap_rl, cap_ru;
+	int mapped;
 	int ok;             /* the arrays hold the current factors */
 } ls_lu;
 
@@ -54,6 +86,17 @@ typedef struct ls_content {
 	double *R, *C, *rmax, *cmax;
 	int sparse;
 	ls_lu lu;
+	/* the row transversal: row i of A is row match[i] of KLU's matrix,
+	 * row r of KLU's matrix is row minv[r] of A (identity when A is
+	 * structurally singular); mt the transversal found; ri0 the pattern's
+	 * row indices */
+	SuiteSparse_long *match, *minv, *ri0, *mt;
+	double *tmp;
+	long nnz0;
+	double dense;       /* AMD's dense-row threshold in use */
+	int mt_done;        /* the first set-up has chosen */
+	int mt_ok;          /* a full transversal exists */
+	int mt_on;          /* it is in use (else match is the identity) */
 	void (*pre)(void *, double *), (*post)(void *, double *);
 	void *tdata;
 } ls_content;
@@ -84,11 +127,22 @@ ls_initialize(SUNLinearSolver S)
 static double
 pow2_rsqrt(double m)
 {
+	double y;
 	int ex;
 
 	if (!(m > 0) || !isfinite(m))
 		return 1;
-	frexp(1 / sqrt(m), &ex);
+	y = 1 / sqrt(m);
+	if (y >= DBL_MIN) {
+		/* a normal y: its exponent bits alone (frexp and ldexp were
+		 * calls, 100 k a run) */
+		uint64_t b;
+		memcpy(&b, &y, sizeof b);
+		b &= (uint64_t)0x7ff << 52;
+		memcpy(&y, &b, sizeof y);
+		return y;
+	}
+	frexp(y, &ex);
 	return ldexp(1.0, ex - 1);
 }
 
@@ -159,6 +213,151 @@ split_diag(long n, SuiteSparse_long *p, SuiteSparse_long *i, double *x,
 	p[n] = q;
 }
 
+/* Makes *i hold at least need 32-bit indices; 0, or -1 out of memory. */
+static int
+grow32(int32_t **i, long *cap, long need)
+{
+	if (need <= *cap && *i)
+		return 0;
+	free(*i);
+	*i = malloc((size_t)(need > 0 ? need : 1) * sizeof **i);
+	*cap = *i ? need : 0;
+	return *i ? 0 : -1;
+}
+
+/* The row factors of f in the solve's form: L's column indices as 32
+ * bits; each row of U reversed (values and indices, so that the
+ * backward sweep's dot product walks forwards) with 32-bit indices.
+ * 0, or -1 (out of memory, or n too large for 32 bits). */
+static int
+compact_rows(ls_lu *f, long n)
+{
+	long k, q, nl = f->Lp[n], nu = f->Up[n];
+
+	if (n >= INT32_MAX || grow32(&f->li, &f->cap_li, nl) ||
+	    grow32(&f->ui, &f->cap_ui, nu))
+		return -1;
+	for (q = 0; q < nl; q++)
+		f->li[q] = (int32_t)f->Li[q];
+	for (k = 0; k < n; k++) {
+		long a = f->Up[k], b = f->Up[k + 1] - 1;
+		for (; a < b; a++, b--) {
+			double t = f->Ux[a];
+			f->Ux[a] = f->Ux[b];
+			f->Ux[b] = t;
+			SuiteSparse_long u = f->Ui[a];
+			f->Ui[a] = f->Ui[b];
+			f->Ui[b] = u;
+		}
+	}
+	for (q = 0; q < nu; q++)
+		f->ui[q] = (int32_t)f->Ui[q];
+	return 0;
+}
+
+/* s minus the dot product of x[0..m) with y gathered at ix[0..m), the
+ * subtractions one after another in index order (the same bits as the
+ * plain loop; unrolled by four for fewer branches). */
+static inline double
+row_sub(double s, const double *x, const int32_t *ix, const double *y,
+    long m)
+{
+	long p = 0;
+
+	for (; p + 4 <= m; p += 4) {
+		s -= x[p] * y[ix[p]];
+		s -= x[p + 1] * y[ix[p + 1]];
+		s -= x[p + 2] * y[ix[p + 2]];
+		s -= x[p + 3] * y[ix[p + 3]];
+	}
+	for (; p < m; p++)
+		s -= x[p] * y[ix[p]];
+	return s;
+}
+
+/* Makes the raw and saved arrays hold need entries (L: which 0, U: 1);
+ * 0, or -1 out of memory. */
+static int
+grow_raw(ls_lu *f, int which, long need)
+{
+	SuiteSparse_long **ri = which ? &f->rUi : &f->rLi;
+	SuiteSparse_long **si = which ? &f->sUi : &f->sLi;
+	double **rx = which ? &f->rUx : &f->rLx;
+	long **map = which ? &f->mapU : &f->mapL;
+	long *cap = which ? &f->cap_ru : &f->cap_rl;
+
+	if (need <= *cap && *ri && *si && *rx && *map)
+		return 0;
+	free(*ri);
+	free(*si);
+	free(*rx);
+	free(*map);
+	*ri = malloc((size_t)need * sizeof **ri);
+	*si = malloc((size_t)need * sizeof **si);
+	*rx = malloc((size_t)need * sizeof **rx);
+	*map = malloc((size_t)need * sizeof **map);
+	f->mapped = 0;
+	*cap = *ri && *si && *rx && *map ? need : 0;
+	return *cap ? 0 : -1;
+}
+
+static int
+same_longs(const SuiteSparse_long *a, const SuiteSparse_long *b, long n)
+{
+	return memcmp(a, b, (size_t)n * sizeof *a) == 0;
+}
+
+/* The rows' arrays of f from the raw factors: L's unit diagonal dropped,
+ * U's into Ud, by rows (to_rows), U's rows reversed (compact_rows); run
+ * on the entries' positions (1-based, 0: none) to make the maps. */
+static int
+lu_map(ls_content *c)
+{
+	ls_lu *f = &c->lu;
+	long n = c->n, nl = (long)f->rLp[n], nu = (long)f->rUp[n], k, q;
+
+	memcpy(f->Lp, f->rLp, (size_t)(n + 1) * sizeof *f->Lp);
+	memcpy(f->Up, f->rUp, (size_t)(n + 1) * sizeof *f->Up);
+	memcpy(f->Li, f->rLi, (size_t)nl * sizeof *f->Li);
+	memcpy(f->Ui, f->rUi, (size_t)nu * sizeof *f->Ui);
+	for (q = 0; q < nl; q++)
+		f->Lx[q] = (double)(q + 1);
+	for (q = 0; q < nu; q++)
+		f->Ux[q] = (double)(q + 1);
+	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
+	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
+	to_rows(n, f->Lp, f->Li, f->Lx, f);
+	to_rows(n, f->Up, f->Ui, f->Ux, f);
+	if (compact_rows(f, n))
+		return -1;
+	for (q = 0; q < nl; q++)
+		f->mapL[q] = -1;        /* the unit diagonal */
+	for (q = 0; q < nu; q++)
+		f->mapU[q] = -1;
+	for (q = 0; q < (long)f->Lp[n]; q++)
+		f->mapL[(long)f->Lx[q] - 1] = q;
+	for (q = 0; q < (long)f->Up[n]; q++)
+		f->mapU[(long)f->Ux[q] - 1] = q;
+	for (k = 0; k < n; k++) {
+		if (f->Ud[k] == 0)
+			return -1;      /* no diagonal: not KLU's U */
+		f->mapU[(long)f->Ud[k] - 1] = -1 - k;
+	}
+	memcpy(f->sLp, f->rLp, (size_t)(n + 1) * sizeof *f->sLp);
+	memcpy(f->sUp, f->rUp, (size_t)(n + 1) * sizeof *f->sUp);
+	memcpy(f->sLi, f->rLi, (size_t)nl * sizeof *f->sLi);
+	memcpy(f->sUi, f->rUi, (size_t)nu * sizeof *f->sUi);
+	memcpy(f->sP, f->rP, (size_t)n * sizeof *f->sP);
+	memcpy(f->sQ, f->rQ, (size_t)n * sizeof *f->sQ);
+	/* KLU's pivot rows in A's numbering */
+	for (k = 0; k < n; k++) {
+		f->P[k] = c->minv[f->rP[k]];
+		f->Q[k] = f->rQ[k];
+	}
+	f->mapped = 1;
+	return 0;
+}
+
 /* Extracts the KLU factors into c->lu (c->lu.ok = 0 when that fails: the
  * solves then go through KLU). */
 static void
@@ -168,14 +367,15 @@ lu_extract(ls_content *c)
 	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
 	klu_l_symbolic *Sy = SUNLinSol_KLUGetSymbolic(c->inner);
 	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
-	long n = c->n;
+	long n = c->n, nl, nu, q;
 
 	f->ok = 0;
 	if (!N || !Sy || !Cm || Sy->nblocks != 1 || N->nzoff != 0)
 		return;
 	if (grow(&f->Li, &f->Lx, &f->cap_l, N->lnz) ||
 	    grow(&f->Ui, &f->Ux, &f->cap_u, N->unz) ||
-	    grow(&f->Ri, &f->Rx, &f->cap_r, N->lnz > N->unz ? N->lnz : N->unz))
+	    grow(&f->Ri, &f->Rx, &f->cap_r, N->lnz > N->unz ? N->lnz : N->unz) ||
+	    grow_raw(f, 0, N->lnz) || grow_raw(f, 1, N->unz))
 		return;
 	if (!f->Lp) {
 		f->Lp = malloc((size_t)(n + 1) * sizeof *f->Lp);
@@ -187,19 +387,184 @@ lu_extract(ls_content *c)
 		f->y = malloc((size_t)n * sizeof *f->y);
 		f->Rp = malloc((size_t)(n + 1) * sizeof *f->Rp);
 		f->cnt = malloc((size_t)(n + 1) * sizeof *f->cnt);
+		f->rLp = malloc((size_t)(n + 1) * sizeof *f->rLp);
+		f->rUp = malloc((size_t)(n + 1) * sizeof *f->rUp);
+		f->sLp = malloc((size_t)(n + 1) * sizeof *f->sLp);
+		f->sUp = malloc((size_t)(n + 1) * sizeof *f->sUp);
+		f->rP = malloc((size_t)n * sizeof *f->rP);
+		f->rQ = malloc((size_t)n * sizeof *f->rQ);
+		f->sP = malloc((size_t)n * sizeof *f->sP);
+		f->sQ = malloc((size_t)n * sizeof *f->sQ);
 	}
 	if (!f->Lp || !f->Up || !f->P || !f->Q || !f->Ud || !f->Rs || !f->y ||
-	    !f->Rp || !f->cnt)
+	    !f->Rp || !f->cnt || !f->rLp || !f->rUp || !f->sLp || !f->sUp ||
+	    !f->rP || !f->rQ || !f->sP || !f->sQ)
 		return;
-	if (!klu_l_extract(N, Sy, f->Lp, f->Li, f->Lx, f->Up, f->Ui, f->Ux,
-	    NULL, NULL, NULL, f->P, f->Q, f->Rs, NULL, Cm))
+	if (!klu_l_extract(N, Sy, f->rLp, f->rLi, f->rLx, f->rUp, f->rUi,
+	    f->rUx, NULL, NULL, NULL, f->rP, f->rQ, f->Rs, NULL, Cm))
 		return;
-	/* L's unit diagonal dropped, U's into Ud */
-	split_diag(n, f->Lp, f->Li, f->Lx, NULL);
-	split_diag(n, f->Up, f->Ui, f->Ux, f->Ud);
-	to_rows(n, f->Lp, f->Li, f->Lx, f);
-	to_rows(n, f->Up, f->Ui, f->Ux, f);
+	nl = (long)f->rLp[n];
+	nu = (long)f->rUp[n];
+	if (!(f->mapped && same_longs(f->rLp, f->sLp, n + 1) &&
+	    same_longs(f->rUp, f->sUp, n + 1) && same_longs(f->rLi, f->sLi, nl) &&
+	    same_longs(f->rUi, f->sUi, nu) && same_longs(f->rP, f->sP, n) &&
+	    same_longs(f->rQ, f->sQ, n))) {
+		f->mapped = 0;
+		if (lu_map(c))
+			return;
+	}
+	for (q = 0; q < nl; q++)
+		if (f->mapL[q] >= 0)
+			f->Lx[f->mapL[q]] = f->rLx[q];
+	for (q = 0; q < nu; q++) {
+		long t = f->mapU[q];
+		if (t >= 0)
+			f->Ux[t] = f->rUx[q];
+		else
+			f->Ud[-1 - t] = f->rUx[q];
+	}
 	f->ok = 1;
+}
+
+/* Finds the row transversal of the pattern of A (c->match, minv, ri0)
+ * and makes the identity the renaming (c->match[i] = i); 0, or -1 out of
+ * memory. */
+static int
+transversal_find(ls_content *c, SUNMatrix A)
+{
+	sunindextype *cp = SUNSparseMatrix_IndexPointers(A);
+	sunindextype *ri = SUNSparseMatrix_IndexValues(A);
+	long n = c->n, nnz = (long)cp[n], k, got;
+	SuiteSparse_long *Ap, *Ai, *work;
+	double wk;
+
+	free(c->ri0);
+	c->ri0 = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *c->ri0);
+	Ap = malloc((size_t)(n + 1) * sizeof *Ap);
+	Ai = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *Ai);
+	work = malloc((size_t)(5 * n > 0 ? 5 * n : 1) * sizeof *work);
+	if (!c->ri0 || !Ap || !Ai || !work) {
+		free(Ap);
+		free(Ai);
+		free(work);
+		return -1;
+	}
+	for (k = 0; k <= n; k++)
+		Ap[k] = (SuiteSparse_long)cp[k];
+	for (k = 0; k < nnz; k++)
+		c->ri0[k] = Ai[k] = (SuiteSparse_long)ri[k];
+	got = (long)btf_l_maxtrans(n, n, Ap, Ai, 0, &wk, c->mt, work);
+	free(Ap);
+	free(Ai);
+	free(work);
+	c->nnz0 = nnz;
+	c->mt_ok = got == n;   /* else structurally singular: none */
+	return 0;
+}
+
+/* The renaming: the transversal (use != 0) or the identity. */
+static void
+transversal_use(ls_content *c, int use)
+{
+	long k;
+
+	for (k = 0; k < c->n; k++)
+		c->match[k] = use && c->mt_ok ? c->mt[k] : k;
+	for (k = 0; k < c->n; k++)
+		c->minv[c->match[k]] = k;
+	c->mt_on = use && c->mt_ok;
+}
+
+/* A's row indices renamed by c->match. */
+static void
+transversal_apply(ls_content *c, SUNMatrix A)
+{
+	sunindextype *ri = SUNSparseMatrix_IndexValues(A);
+	long k;
+
+	for (k = 0; k < c->nnz0; k++)
+		ri[k] = (sunindextype)c->match[c->ri0[k]];
+}
+
+/* nnz(L) + nnz(U) of KLU's current factors (LONG_MAX if none). */
+static long
+klu_fill(ls_content *c)
+{
+	klu_l_numeric *N = SUNLinSol_KLUGetNumeric(c->inner);
+
+	return N ? (long)(N->lnz + N->unz) : LONG_MAX;
+}
+
+/* AMD's dense-row thresholds the first set-up tries (AMD_DENSE: rows
+ * and columns of more than dense sqrt(n) entries are ordered last):
+ * AMD's default, and half of it.  The vehicle's chassis couples to a
+ * hundred unknowns or more; at half the default its rows go last and
+ * nnz(L + U) falls 18.8 k -> 16.8 k. */
+static const double ls_dense[] = { AMD_DEFAULT_DENSE, AMD_DEFAULT_DENSE / 2 };
+
+/* KLU's user ordering (Common->ordering = 3): AMD with the dense-row
+ * threshold at Common->user_data; returns AMD's nnz(L) estimate, 0 on
+ * failure (klu_l_analyze's contract). */
+static SuiteSparse_long
+amd_dense_order(SuiteSparse_long n, SuiteSparse_long *Ap,
+    SuiteSparse_long *Ai, SuiteSparse_long *Perm, klu_l_common *Cm)
+{
+	double Control[AMD_CONTROL], Info[AMD_INFO];
+
+	amd_l_defaults(Control);
+	Control[AMD_DENSE] = *(const double *)Cm->user_data;
+	if (amd_l_order(n, Ap, Ai, Perm, Control, Info) < AMD_OK)
+		return 0;
+	return (SuiteSparse_long)Info[AMD_LNZ] + n;
+}
+
+/* One trial of the first set-up: the transversal or not (k / 2) and
+ * AMD's dense threshold ls_dense[k % 2]; a fresh analysis unless first
+ * (SUNLinSol_KLUReInit). */
+static int
+setup_trial(ls_content *c, SUNMatrix A, int k, int first)
+{
+	klu_l_common *Cm = SUNLinSol_KLUGetCommon(c->inner);
+
+	transversal_use(c, k / 2);
+	transversal_apply(c, A);
+	c->dense = ls_dense[k % 2];
+	Cm->ordering = 3;
+	Cm->user_order = amd_dense_order;
+	Cm->user_data = &c->dense;
+	if (!first && SUNLinSol_KLUReInit(c->inner, A, c->nnz0,
+	    SUNKLU_REINIT_PARTIAL) != 0)
+		return -1;
+	return SUNLinSolSetup(c->inner, A);
+}
+
+/* The first KLU set-up: factorised without and with the transversal,
+ * each with AMD's default and half dense threshold, and kept with the
+ * one of least fill (the identity and the default on ties; the others'
+ * analyses dropped by SUNLinSol_KLUReInit).  A's values are not changed
+ * by a factorisation. */
+static int
+first_setup(ls_content *c, SUNMatrix A)
+{
+	long fill, best = LONG_MAX;
+	int rc, k, kbest = 0, last = -1;
+
+	if (transversal_find(c, A))
+		return -1;
+	c->mt_done = 1;
+	for (k = 0; k < 4; k++) {
+		if (k >= 2 && !c->mt_ok)
+			break;
+		if ((rc = setup_trial(c, A, k, last < 0)) != 0)
+			return rc;
+		last = k;
+		fill = klu_fill(c);
+		if (fill < best) {
+			best = fill;
+			kbest = k;
+		}
+	}
+	return kbest == last ? 0 : setup_trial(c, A, kbest, 0);
 }
 
 static int
@@ -257,8 +622,15 @@ ls_setup(SUNLinearSolver S, SUNMatrix A)
 					v[j * n + i] *= c->rmax[i] * c->cmax[j];
 		}
 	}
-	if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
-		return rc;
+	if (c->sparse && !c->mt_done) {
+		if ((rc = first_setup(c, A)) != 0)
+			return rc;
+	} else {
+		if (c->sparse)
+			transversal_apply(c, A);
+		if ((rc = SUNLinSolSetup(c->inner, A)) != 0)
+			return rc;
+	}
 	if (c->sparse)
 		lu_extract(c);
 	return 0;
@@ -292,22 +664,26 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 			y[k] = c->R[i] * bd[i] / f->Rs[k];
 		}
 		for (k = 0; k < c->n; k++) {
-			double s = y[k];
-			for (p = f->Lp[k]; p < f->Lp[k + 1]; p++)
-				s -= f->Lx[p] * y[f->Li[p]];
-			y[k] = s;
+			p = f->Lp[k];
+			y[k] = row_sub(y[k], f->Lx + p, f->li + p, y,
+			    f->Lp[k + 1] - p);
 		}
 		for (k = c->n - 1; k >= 0; k--) {
-			double s = y[k];
-			for (p = f->Up[k + 1] - 1; p >= f->Up[k]; p--)
-				s -= f->Ux[p] * y[f->Ui[p]];
-			y[k] = s / f->Ud[k];
+			p = f->Up[k];
+			y[k] = row_sub(y[k], f->Ux + p, f->ui + p, y,
+			    f->Up[k + 1] - p) / f->Ud[k];
 		}
 		for (k = 0; k < c->n; k++)
 			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
 	} else {
-		for (i = 0; i < c->n; i++)
-			xd[i] = c->R[i] * bd[i];
+		if (c->sparse && c->mt_on) {
+			for (i = 0; i < c->n; i++)
+				c->tmp[c->match[i]] = c->R[i] * bd[i];
+			memcpy(xd, c->tmp, (size_t)c->n * sizeof *xd);
+		} else {
+			for (i = 0; i < c->n; i++)
+				xd[i] = c->R[i] * bd[i];
+		}
 		if ((rc = SUNLinSolSolve(c->inner, A, x, x, tol)) != 0)
 			return rc;
 		for (i = 0; i < c->n; i++)
@@ -360,6 +736,29 @@ ls_free(SUNLinearSolver S)
 		free(c->lu.Ri);
 		free(c->lu.Rx);
 		free(c->lu.cnt);
+		free(c->lu.li);
+		free(c->lu.ui);
+		free(c->lu.rLp);
+		free(c->lu.rLi);
+		free(c->lu.rLx);
+		free(c->lu.rUp);
+		free(c->lu.rUi);
+		free(c->lu.rUx);
+		free(c->lu.rP);
+		free(c->lu.rQ);
+		free(c->lu.sLp);
+		free(c->lu.sLi);
+		free(c->lu.sUp);
+		free(c->lu.sUi);
+		free(c->lu.sP);
+		free(c->lu.sQ);
+		free(c->lu.mapL);
+		free(c->lu.mapU);
+		free(c->match);
+		free(c->mt);
+		free(c->minv);
+		free(c->ri0);
+		free(c->tmp);
 		free(c->R);
 		free(c->C);
 		free(c->rmax);
@@ -389,9 +788,18 @@ mbd_ls_new(SUNLinearSolver inner, long n, int sparse, SUNContext ctx)
 		c->C = malloc((size_t)n * sizeof *c->C);
 		c->rmax = malloc((size_t)n * sizeof *c->rmax);
 		c->cmax = malloc((size_t)n * sizeof *c->cmax);
+		c->match = malloc((size_t)n * sizeof *c->match);
+		c->mt = malloc((size_t)n * sizeof *c->mt);
+		c->minv = malloc((size_t)n * sizeof *c->minv);
+		c->tmp = malloc((size_t)n * sizeof *c->tmp);
 	}
-	if (!c || !c->R || !c->C || !c->rmax || !c->cmax) {
+	if (!c || !c->R || !c->C || !c->rmax || !c->cmax || !c->match ||
+	    !c->mt || !c->minv || !c->tmp) {
 		if (c) {
+			free(c->match);
+			free(c->mt);
+			free(c->minv);
+			free(c->tmp);
 			free(c->R);
 			free(c->C);
 			free(c->rmax);

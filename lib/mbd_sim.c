@@ -393,6 +393,11 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	}
 	mbd_nvec_fast(sim->y);   /* IDA clones its work vectors from y */
 	mbd_nvec_fast(sim->yp);
+	/* IDAGetDky's linear combination runs with the output vector's
+	 * operations: the library's fallback (one N_VLinearSum per
+	 * history vector) was 3 % of a vehicle run */
+	mbd_nvec_fast(sim->wy);
+	mbd_nvec_fast(sim->wyp);
 	memcpy(N_VGetArrayPointer(sim->y), sim->y0, (size_t)sim->n *
 	    sizeof(double));
 	memcpy(N_VGetArrayPointer(sim->yp), sim->yp0, (size_t)sim->n *
@@ -440,7 +445,8 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 		/* AMD ordering without the block triangular form: the iteration
 		 * matrix is one irreducible block, and AMD gives the least fill
 		 * here (Andrews: nnz(L + U) 2984 against 4688 with the default
-		 * COLAMD + BTF) */
+		 * COLAMD + BTF); mbd_ls's first set-up then picks AMD's variant
+		 * (row transversal, dense threshold) of least fill */
 		if (kl && SUNLinSol_KLUSetOrdering(kl, MBD_KLU_AMD) != SUNLS_SUCCESS) {
 			SUNLinSolFree(kl);
 			kl = NULL;
