@@ -385,19 +385,17 @@ draw_dense(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 /* ---------------------------------------------------------------- */
 /* fft: circulant embedding */
 
-/* Smallest even n >= want whose prime factors are 2, 3, 5, 7 (FFTW's
- * fast sizes). */
+/* Smallest multiple of step (>= 2) at or above want whose prime factors
+ * are 2, 3, 5, 7 (FFTW's fast sizes). */
 static size_t
-fft_size(size_t want)
+smooth_size(size_t want, size_t step)
 {
-	size_t n;
+	size_t n, r;
 
-	if (want <= 2)
-		return 2;
-	for (n = want + (want & 1);; n += 2) {
-		size_t r = n;
-		while (r % 2 == 0)
-			r /= 2;
+	for (n = want > step ? (want + step - 1) / step * step : step;;
+	    n += step) {
+		for (r = n; r % 2 == 0; r /= 2)
+			;
 		while (r % 3 == 0)
 			r /= 3;
 		while (r % 5 == 0)
@@ -407,6 +405,13 @@ fft_size(size_t want)
 		if (r == 1)
 			return n;
 	}
+}
+
+/* Smallest even 7-smooth n >= want. */
+static size_t
+fft_size(size_t want)
+{
+	return smooth_size(want, 2);
 }
 
 /* Coordinate d (0 x, 1 y) of datum i is on the grid lattice refined r
@@ -1590,27 +1595,13 @@ setup_reach(grf_sampler *s)
  * the road is wide would otherwise ask for lags without end. */
 #define XF_TABLE_MAX 4.0
 
-/* Smallest length >= want that is a multiple of 4 (so every circle of a
- * block starts 64-byte aligned, as FFTW's plans on them assume) and
- * 7-smooth. */
+/* Smallest 7-smooth length >= want that is a multiple of 4 (so every
+ * circle of a block starts 64-byte aligned, as FFTW's plans on them
+ * assume). */
 static size_t
 ycirc_size(size_t want)
 {
-	size_t n, r;
-
-	for (n = (want + 3) / 4 * 4;; n += 4) {
-		r = n;
-		while (r % 2 == 0)
-			r /= 2;
-		while (r % 3 == 0)
-			r /= 3;
-		while (r % 5 == 0)
-			r /= 5;
-		while (r % 7 == 0)
-			r /= 7;
-		if (r == 1)
-			return n;
-	}
+	return smooth_size(want, 4);
 }
 
 /* The lags t_k(j), j0 <= j < j1 (j0, j1 multiples of XF_LAGS), of x
