@@ -154,7 +154,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
 	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
-	double fres = 0, pres = 0, worst, W, moved, prev = HUGE_VAL;
+	double fres = 0, pres = 0, worst, W, moved, prev = HUGE_VAL, best;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
 	mbd_dae *d = NULL;
@@ -228,7 +228,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	W = mbd_system_mass(s) * sqrt(v3_dot(s->g, s->g));
 	if (!(W > 0))
 		W = 1;
-	worst = merit(d, nb, y, yp, F, row, m, W, &fres, &pres);
+	best = worst = merit(d, nb, y, yp, F, row, m, W, &fres, &pres);
 	if (!(worst < HUGE_VAL)) {
 		rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces are singular "
 		    "or not finite at the start pose");
@@ -289,7 +289,12 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 		 * the residual grows less than tenfold (Newton's largest row need
 		 * not fall at every step), else halved until the residual
 		 * decreases (a tire that leaves or meets the road in the step
-		 * changes the forces more than the Jacobian says) */
+		 * changes the forces more than the Jacobian says).  The growth
+		 * is allowed only from the lowest residual met so far (a simple
+		 * watchdog, after Chamberlain, Powell, Lemarechal & Pedersen,
+		 * Math. Prog. Study 16, 1982): else two capped steps can undo each
+		 * other for ever (two of the study's 400 rough OU roads cycled
+		 * between 0.53 and 0.80 of the weight) */
 		for (j = 0; j < nc; j++) {
 			rhs[j] *= cs[j];
 			if (col[j] < 7L * nb && col[j] % 7 < 3)
@@ -309,14 +314,16 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 				stuck = 1;   /* the round-off floor */
 				break;
 			}
-			if (w2 < worst || (k == 0 && w2 < 10 * worst) ||
-			    k == MBD_STATIC_HALVE) {
+			if (w2 < worst || (k == 0 && worst <= best &&
+			    w2 < 10 * worst) || k == MBD_STATIC_HALVE) {
 				if (!(w2 < HUGE_VAL)) {
 					rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the forces "
 					    "are singular or not finite at Newton iteration "
 					    "%d", it);
 					goto out;
 				}
+				if (w2 < best)
+					best = w2;
 				memcpy(y, yt, (size_t)n * sizeof *y);
 				full = alpha == 1;
 				worst = w2;

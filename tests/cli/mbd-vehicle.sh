@@ -178,6 +178,19 @@ print('%s %s' % (meta('bbr.csv', 'statics_residual'), meta('bbr.csv', 'statics_i
 set -- $r
 check "statics on the measured Belgian block: residual $1 of the weight in $2 iterations" \
     py "exit(0 if $1 < 1e-8 and $2 <= 40 else 1)"
+# two rough OU posterior roads of the block (tests/data/NOTICE) on which
+# two capped Newton steps undid each other for ever (0.53 <-> 0.80 of the
+# weight): the statics converges, no settle
+for i in 8 51; do
+	mbd-run -V "$V" -r "$TOP/tests/data/statics-ou$i.rgrd" --start 730 \
+	    --speed 10 -t 0.01 -c '*_tire_fz' -o ou$i.csv 2> ou$i.err
+	r=$(py "print('%s %s' % (meta('ou$i.csv', 'statics_residual'),
+    meta('ou$i.csv', 'statics_iterations')))")
+	set -- $r
+	check "statics on rough OU road $i: residual $1 of the weight in $2 iterations, no settle" \
+	    sh -c "! grep -q statics_failed ou$i.csv && ! grep -q . ou$i.err &&
+	    python3 -c 'exit(0 if $1 < 1e-8 and $2 <= 20 else 1)'"
+done
 expect 1 "run.equilibrium.*statics or settle" "a bad run.equilibrium" \
     mbd-run -V "$V" --flat -t 0.1 --set run.equilibrium=relax
 
