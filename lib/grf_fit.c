@@ -48,7 +48,19 @@
  * plateaus (a length-scale far below the spacing, where the gradient
  * vanishes) short of the optimum */
 #define OPT_MAXSTEP 1.0
+/* The Fisher polish stops when SLOW_ITERS iterations raised log L by
+ * less than SLOW_GAIN in all (a profile point: PROF_SLOW): on a ridge
+ * whose top lies at a bound or at infinity no gradient or relative
+ * tolerance ends the crawl (nn-full on the Belgian block: +2e-4 an
+ * iteration for 300 iterations, one Cholesky entry growing without
+ * end; Matern profile points on the nugget's ridge), and a rise of
+ * 1e-3 an iteration changes no ranking.  Not for the starts: a random
+ * start crosses plateaus as slow before it climbs (nn-full on the
+ * study's measurement: 23 log L units lost with it). */
+#define SLOW_ITERS 10
+#define SLOW_GAIN 0.01
 #define PROF_GTOL 1e-3       /* profile points need less */
+#define PROF_SLOW 1e-3       /* SLOW_GAIN of a profile point */
 #define PROF_FTOL 1e-10
 #define PROF_TOL 0.005       /* interval ends to 0.5% of ell */
 #define PROF_GTOL_LL 1e-3    /* or the profile within this of its target */
@@ -564,15 +576,30 @@ outer_hess(void *c, const double *x, double *H)
 	return 0;
 }
 
+/* The variable that moved most over a GRF_OPT_SLOW stop's window. */
+static int
+ridge_of(const grf_opt_result *res, int n)
+{
+	int j, b = 0;
+
+	if (res->status != GRF_OPT_SLOW)
+		return -1;
+	for (j = 1; j < n; j++)
+		if (fabs(res->slow_dx[j]) > fabs(res->slow_dx[b]))
+			b = j;
+	return b;
+}
+
 /* Maximises log L over the parameters free in [lo, hi] from x (nested on
  * the Kronecker path); res->evaluations counts likelihood evaluations. */
 static int
 maximize(struct objctx *oc, int n, double *x, const double *lo,
-    const double *hi, double gtol, double ftol, grf_opt_result *res,
-    rq_err *e)
+    const double *hi, double gtol, double ftol, double slow,
+    grf_opt_result *res, rq_err *e)
 {
 	grf_opt_opts oo = { .maxit = 300, .gtol = gtol, .ftol = ftol,
-	    .maxstep = OPT_MAXSTEP };
+	    .maxstep = OPT_MAXSTEP, .slow_iters = slow > 0 ? SLOW_ITERS : 0,
+	    .slow_gain = slow };
 	int rc, k;
 
 	if (grf_lik_path(oc->L) == GRF_PATH_KRON) {
@@ -637,7 +664,7 @@ profile_at(struct objctx *oc, int n, double *x, const double *lo,
 	memcpy(phi, hi, (size_t)n * sizeof *hi);
 	plo[j] = phi[j] = t;
 	x[j] = t;
-	rc = maximize(oc, n, x, plo, phi, PROF_GTOL, PROF_FTOL, &res, e);
+	rc = maximize(oc, n, x, plo, phi, PROF_GTOL, PROF_FTOL, PROF_SLOW, &res, e);
 	*evals += res.evaluations;
 	*ll = -res.f;
 	return rc;
@@ -837,7 +864,7 @@ run_start(struct work *w, int s, int t)
 			x[j] = r->lo[j] + (0.2 + 0.6 * u) * (r->hi[j] - r->lo[j]);
 	}
 	w->src[s] = maximize(&w->oc[t], n, x, r->lo, r->hi, OPT_GTOL, OPT_FTOL,
-	    &w->sres[s], &e2);
+	    0, &w->sres[s], &e2);
 	w->bf[s] = w->sres[s].f;
 	if (w->src[s] != RQ_OK) {
 		snprintf(w->serr[s], sizeof w->serr[s], "%.255s", e2.msg);
@@ -1230,6 +1257,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 			r->iterations = w.sres[s].iterations;
 			r->grad_norm = w.sres[s].pgnorm;
 			r->status = w.sres[s].status;
+			r->ridge = ridge_of(&w.sres[s], n);
 			r->best_start = s;
 		}
 	}
@@ -1249,7 +1277,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		oc[0].nb = 0;
 		grf_lik_set_threads(L[0], o->threads);
 		if (maximize(&oc[0], n, x, r->lo, r->hi, POLISH_GTOL, OPT_FTOL,
-		    &pr, &pe) == RQ_OK) {
+		    SLOW_GAIN, &pr, &pe) == RQ_OK) {
 			r->evaluations += pr.evaluations;
 			say(o, "%s: Fisher scoring from start %d: log L %.10g after "
 			    "%d iterations (%s, gradient %.2g)", grf_kind_name(o->kind),
@@ -1261,6 +1289,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 				r->iterations += pr.iterations;
 				r->grad_norm = pr.pgnorm;
 				r->status = pr.status;
+				r->ridge = ridge_of(&pr, n);
 				r->polished = 1;
 			}
 		}
@@ -1293,6 +1322,12 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	if (r->status == GRF_OPT_MAXIT)
 		warnf(r, "the optimiser stopped at its iteration limit (gradient "
 		    "%.3g)", r->grad_norm);
+	if (r->status == GRF_OPT_SLOW)
+		warnf(r, "log L rose by less than %g over the last %d iterations, "
+		    "%s moving most: a ridge whose top lies at a bound or at "
+		    "infinity, where the fit stopped", SLOW_GAIN, SLOW_ITERS,
+		    r->ridge == r->np ? "log_nugget" :
+		    grf_kernel_param_name(grf_lik_kernel(L[0]), r->ridge, name));
 	r->kparams = n + r->nbeta;
 	r->aic = 2 * r->kparams - 2 * r->loglik;
 	r->bic = r->kparams * log((double)d->n) - 2 * r->loglik;

@@ -71,6 +71,8 @@ struct grf_fit {
 	int iterations, evaluations, starts, best_start;
 	double grad_norm;
 	grf_opt_status status;
+	int ridge;            /* status GRF_OPT_SLOW: the parameter that
+	                         moved most over the last SLOW_ITERS */
 	grf_path path;
 	size_t nx, ny;
 	double jitter;

@@ -17,6 +17,7 @@
 #define CURV_EPS 1e-12     /* s'y must exceed this * |s| |y| to update */
 #define LM_LAMBDA0 1e-4    /* first damping, relative to the curvature */
 #define LM_TRIES 12        /* damping increases (x10 each) */
+#define GRF_OPT_SLOW_MAXW 64  /* the longest slow_iters window */
 
 const char *
 grf_opt_status_name(grf_opt_status s)
@@ -27,6 +28,7 @@ grf_opt_status_name(grf_opt_status s)
 	case GRF_OPT_MAXIT: return "iteration limit";
 	case GRF_OPT_LINESEARCH: return "line search failed";
 	case GRF_OPT_STOPPED: return "in a basin already found";
+	case GRF_OPT_SLOW: return "progress too slow";
 	}
 	return "?";
 }
@@ -174,7 +176,10 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
     grf_opt_fn fn, void *ctx, const grf_opt_opts *opts,
     grf_opt_result *res, rq_err *e)
 {
-	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL, NULL };
+	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL, NULL, 0, 0 };
+	/* the last slow_iters + 1 iterates and their f (ring buffers) */
+	double hx[(GRF_OPT_SLOW_MAXW + 1) * GRF_OPT_MAXN];
+	double hf[GRF_OPT_SLOW_MAXW + 1];
 	double Hx[GRF_OPT_MAXN * GRF_OPT_MAXN], Fx[GRF_OPT_MAXN * GRF_OPT_MAXN];
 	int have_hx = 0;
 	double H[GRF_OPT_MAXN * GRF_OPT_MAXN], g[GRF_OPT_MAXN], d[GRF_OPT_MAXN];
@@ -194,6 +199,8 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 			o.ftol = 1e-12;
 		if (o.maxstep <= 0)
 			o.maxstep = 2.0;
+		if (o.slow_iters > GRF_OPT_SLOW_MAXW)
+			o.slow_iters = GRF_OPT_SLOW_MAXW;
 	}
 	memset(res, 0, sizeof *res);
 	for (i = 0; i < n; i++)
@@ -202,6 +209,8 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 		return rq_err_set(e, RQ_ECOMPUTE, "the objective cannot be "
 		    "evaluated at the starting point");
 	res->evaluations = 1;
+	memcpy(hx, x, (size_t)n * sizeof *x);
+	hf[0] = f;
 	identity(n, H);
 	if (o.hess) {
 		have_hx = o.hess(ctx, x, Fx) == 0;
@@ -327,6 +336,19 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 		if (stall >= FTOL_STALL) {
 			res->status = GRF_OPT_FTOL;
 			goto done;
+		}
+		if (o.slow_iters > 0) {
+			/* iterate k = it + 1 goes to slot k % w; iterate
+			 * k - slow_iters is in slot (k + 1) % w */
+			int w = o.slow_iters + 1, old = (it + 2) % w;
+			if (it + 1 >= o.slow_iters && hf[old] - f < o.slow_gain) {
+				for (i = 0; i < n; i++)
+					res->slow_dx[i] = x[i] - hx[old * n + i];
+				res->status = GRF_OPT_SLOW;
+				goto done;
+			}
+			memcpy(hx + ((it + 1) % w) * n, x, (size_t)n * sizeof *x);
+			hf[(it + 1) % w] = f;
 		}
 	}
 	res->status = GRF_OPT_MAXIT;

@@ -13,8 +13,9 @@
  * search along the projection arc.  Converged when the projected
  * gradient's largest entry falls below gtol, or when f stops decreasing
  * (relative change below ftol for three iterations, or, with a curvature
- * callback, a predicted remaining decrease -g'd/2 below ftol |f|).  A variable with
- * lo == hi is held fixed.
+ * callback, a predicted remaining decrease -g'd/2 below ftol |f|), or,
+ * when asked, when f falls by less than a given amount over a given
+ * number of iterations.  A variable with lo == hi is held fixed.
  */
 #ifndef RQ_GRF_OPT_H
 #define RQ_GRF_OPT_H
@@ -47,6 +48,12 @@ typedef struct grf_opt_opts {
 	 * search with GRF_OPT_STOPPED (grf_fit: a restart that has entered
 	 * the basin of an optimum already found). */
 	int (*stop)(void *ctx, const double *x, double f);
+	/* Optional (slow_iters > 0): stop with GRF_OPT_SLOW when the last
+	 * slow_iters iterations decreased f by less than slow_gain in all
+	 * (absolute): a crawl along a ridge whose infimum lies at a bound
+	 * or at infinity, where neither tolerance above ends the search. */
+	int slow_iters;
+	double slow_gain;
 } grf_opt_opts;
 
 typedef enum grf_opt_status {
@@ -54,7 +61,8 @@ typedef enum grf_opt_status {
 	GRF_OPT_FTOL,       /* f no longer decreases */
 	GRF_OPT_MAXIT,      /* iteration limit */
 	GRF_OPT_LINESEARCH, /* no decrease along the search direction */
-	GRF_OPT_STOPPED     /* the stop callback asked to stop */
+	GRF_OPT_STOPPED,    /* the stop callback asked to stop */
+	GRF_OPT_SLOW        /* f decreasing too slowly (slow_iters) */
 } grf_opt_status;
 
 typedef struct grf_opt_result {
@@ -62,6 +70,8 @@ typedef struct grf_opt_result {
 	double pgnorm;      /* largest projected-gradient entry at x */
 	int iterations, evaluations;
 	grf_opt_status status;
+	/* GRF_OPT_SLOW: how x moved over the last slow_iters iterations */
+	double slow_dx[GRF_OPT_MAXN];
 } grf_opt_result;
 
 /* Minimises fn from x (projected into [lo, hi]), leaving the minimiser

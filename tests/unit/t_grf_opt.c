@@ -4,7 +4,8 @@
  * lies outside the box (KKT conditions: zero gradient on free variables,
  * outward gradient on active ones), Rosenbrock from the classic start
  * with and without a bound through the valley, fixed variables
- * (lo == hi), and an objective that fails in part of the domain.
+ * (lo == hi), an objective that fails in part of the domain, and a
+ * ridge whose infimum lies at infinity (the slow-decrease stop).
  */
 #include <math.h>
 #include <string.h>
@@ -53,6 +54,20 @@ partial(void *ctx, const double *x, double *f, double *g)
 	*f = (x[0] - 3) * (x[0] - 3) + (x[1] + 1) * (x[1] + 1);
 	g[0] = 2 * (x[0] - 3);
 	g[1] = 2 * (x[1] + 1);
+	return 0;
+}
+
+/* (y - 0.5)^2 - 1e-3 log(1 + x): no minimum, f falls ever more slowly
+ * along x (gradient 1e-3 / (1 + x)) */
+static int
+ridge(void *ctx, const double *x, double *f, double *g)
+{
+	(void)ctx;
+	if (x[0] <= -1)
+		return 1;
+	*f = (x[1] - 0.5) * (x[1] - 0.5) - 1e-3 * log1p(x[0]);
+	g[0] = -1e-3 / (1 + x[0]);
+	g[1] = 2 * (x[1] - 0.5);
 	return 0;
 }
 
@@ -132,6 +147,37 @@ main(void)
 		z[0] = 6;
 		OK(grf_opt_minimize(2, z, lp, hp, partial, NULL, NULL, &r, &e) ==
 		    RQ_ECOMPUTE, "failing at the start is an error: %s", e.msg);
+	}
+	{
+		double lr[2] = { 0, -10 }, hr[2] = { 1e9, 10 }, z[2] = { 1, 3 };
+		grf_opt_opts o = { .maxit = 200, .gtol = 1e-7, .ftol = 1e-15 };
+		grf_opt_minimize(2, z, lr, hr, ridge, NULL, &o, &r, &e);
+		OK(r.status == GRF_OPT_MAXIT, "a ridge to infinity: without the "
+		    "slow stop the search runs to its iteration limit (%s, x = "
+		    "%.4g)", grf_opt_status_name(r.status), z[0]);
+		o.slow_iters = 10;
+		o.slow_gain = 1e-3;
+		z[0] = 1;
+		z[1] = 3;
+		grf_opt_minimize(2, z, lr, hr, ridge, NULL, &o, &r, &e);
+		OK(r.status == GRF_OPT_SLOW && r.iterations <= 40 &&
+		    fabs(z[1] - 0.5) < 1e-4 && r.slow_dx[0] > 0 &&
+		    fabs(r.slow_dx[0]) > fabs(r.slow_dx[1]), "  with slow_iters "
+		    "10, slow_gain 1e-3: stopped on the ridge after %d iterations "
+		    "(%s), y optimal, x moving most (dx %.3g, dy %.3g)",
+		    r.iterations, grf_opt_status_name(r.status), r.slow_dx[0],
+		    r.slow_dx[1]);
+		lo[0] = lo[1] = lo[2] = -10;
+		hi[0] = hi[1] = hi[2] = 10;
+		x[0] = x[1] = x[2] = 5;
+		o.gtol = 1e-10;
+		o.slow_gain = 1;
+		grf_opt_minimize(3, x, lo, hi, quad, NULL, &o, &r, &e);
+		OK(r.status == GRF_OPT_GTOL && fabs(x[0] - 1) < 1e-9 &&
+		    fabs(x[1] + 2) < 1e-9 && fabs(x[2] - 0.5) < 1e-9,
+		    "  a quadratic still converges to its minimiser with the slow "
+		    "stop on (%d iterations, %s)", r.iterations,
+		    grf_opt_status_name(r.status));
 	}
 	return tap_done();
 }
