@@ -1117,6 +1117,8 @@ workspaces(const grf_data *d, const grf_fit_opts *o, int nthreads,
 			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
 				return rc;
 			oc[t].fisher = fisher_kind(o->kind);
+			/* the polish's workspace: BFGS first, no information */
+			grf_lik_set_keep(L[t], oc[t].fisher);
 		}
 	}
 	return RQ_OK;
@@ -1275,6 +1277,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		memcpy(x, r->theta, sizeof x);
 		oc[0].fisher = 1;
 		oc[0].nb = 0;
+		grf_lik_set_keep(L[0], 1);
 		grf_lik_set_threads(L[0], o->threads);
 		if (maximize(&oc[0], n, x, r->lo, r->hi, POLISH_GTOL, OPT_FTOL,
 		    SLOW_GAIN, &pr, &pe) == RQ_OK) {
@@ -1322,11 +1325,11 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	if (r->status == GRF_OPT_MAXIT)
 		warnf(r, "the optimiser stopped at its iteration limit (gradient "
 		    "%.3g)", r->grad_norm);
-	if (r->status == GRF_OPT_SLOW)
-		warnf(r, "log L rose by less than %g over the last %d iterations, "
-		    "%s moving most: a ridge whose top lies at a bound or at "
-		    "infinity, where the fit stopped", SLOW_GAIN, SLOW_ITERS,
-		    r->ridge == r->np ? "log_nugget" :
+	if (r->status == GRF_OPT_SLOW && r->grad_norm >= OPT_GTOL)
+		warnf(r, "the optimiser stopped on a flat ridge (log L rose by less "
+		    "than %g over its last %d iterations, gradient %.3g, %s moving "
+		    "most): its top may lie at a bound or at infinity", SLOW_GAIN,
+		    SLOW_ITERS, r->grad_norm, r->ridge == r->np ? "log_nugget" :
 		    grf_kernel_param_name(grf_lik_kernel(L[0]), r->ridge, name));
 	r->kparams = n + r->nbeta;
 	r->aic = 2 * r->kparams - 2 * r->loglik;

@@ -369,29 +369,58 @@ grf_kernel_factor(const grf_kernel *k, int d, double delta, double *dl)
 	return v;
 }
 
-static double
-eval_nn(const grf_kernel *k, const double *x1, const double *x2,
-    double *grad)
+/* Williams' arcsine kernel (R&W eq. 4.29): k = sigma2 (2/pi) asin(s),
+ * s = 2 t' S t2 / sqrt((1 + 2 t1' S t1)(1 + 2 t2' S t2)), t = (1, x).
+ * With g = L^T t (S = L L^T; nn: L = diag sqrt(S_ii)) the cross form is
+ * g1.g2, and per parameter p
+ *   ds/dp = 2 (dS-form)_12 r1 r2 - s (e1_p + e2_p),
+ * e_p = d(t' S t)/dp / (1 + 2 t' S t) a per-point quantity. */
+void
+grf_kernel_nn_point(const grf_kernel *k, const double *x, grf_nn_pt *pt)
 {
-	int m = k->dim + 1, i, j, n;
-	double t1[GRF_MAX_DIM + 1], t2[GRF_MAX_DIM + 1];
-	double a = 0, b = 0, c = 0, P, sq, s, ks, dks;
+	int m = k->dim + 1, i, j, r, c, n;
+	double b = 0, q;
 
-	t1[0] = t2[0] = 1;
-	for (i = 1; i < m; i++) {
-		t1[i] = x1[i - 1];
-		t2[i] = x2[i - 1];
+	pt->t[0] = 1;
+	for (i = 1; i < m; i++)
+		pt->t[i] = x[i - 1];
+	for (j = 0; j < m; j++) {
+		double v = 0;
+		if (k->kind == GRF_NN)
+			v = sqrt(k->S[j * m + j]) * pt->t[j];
+		else
+			for (i = j; i < m; i++)   /* L lower: L_ij = 0 for i < j */
+				v += k->L[i * m + j] * pt->t[i];
+		pt->g[j] = v;
+		b += v * v;
 	}
+	q = 1 + 2 * b;
+	pt->r = 1 / sqrt(q);
+	if (k->kind == GRF_NN) {
+		/* dS_ii / dlog s_i = 2 S_ii: d(t'St) = 2 g_i^2 */
+		for (i = 0; i < m; i++)
+			pt->e[1 + i] = 2 * pt->g[i] * pt->g[i] / q;
+		return;
+	}
+	/* dS/dL_rc = e_r (L e_c)^T + (L e_c) e_r^T: d(t'St) = 2 t_r g_c;
+	 * the diagonal entries are log parameters (times L_rr) */
+	n = 1;
+	for (r = 0; r < m; r++)
+		for (c = 0; c <= r; c++, n++)
+			pt->e[n] = 2 * pt->t[r] * pt->g[c] / q *
+			    (r == c ? k->L[r * m + c] : 1);
+}
+
+double
+grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
+    const grf_nn_pt *p2, double *grad)
+{
+	int m = k->dim + 1, i, r, c, n;
+	double a = 0, rr = p1->r * p2->r, s, ks, dks;
+
 	for (i = 0; i < m; i++)
-		for (j = 0; j < m; j++) {
-			double sij = k->S[i * m + j];
-			a += t1[i] * sij * t2[j];
-			b += t1[i] * sij * t1[j];
-			c += t2[i] * sij * t2[j];
-		}
-	P = (1 + 2 * b) * (1 + 2 * c);
-	sq = sqrt(P);
-	s = 2 * a / sq;
+		a += p1->g[i] * p2->g[i];
+	s = 2 * a * rr;
 	if (s > NN_SMAX)
 		s = NN_SMAX;
 	if (s < -NN_SMAX)
@@ -401,44 +430,32 @@ eval_nn(const grf_kernel *k, const double *x1, const double *x2,
 		return k->sigma2 * ks;
 	grad[0] = k->sigma2 * ks;
 	dks = k->sigma2 * (2 / PI) / sqrt(1 - s * s);
-	/* ds = 2 da / sqrt(P) - s (db / (1 + 2b) + dc / (1 + 2c)) */
 	if (k->kind == GRF_NN) {
-		for (i = 0; i < m; i++) {
-			/* dS_ii / dlog s_i = 2 S_ii */
-			double w = 2 * k->S[i * m + i];
-			double da = w * t1[i] * t2[i], db = w * t1[i] * t1[i];
-			double dc = w * t2[i] * t2[i];
-			grad[1 + i] = dks * (2 * da / sq - s * (db / (1 + 2 * b) +
-			    dc / (1 + 2 * c)));
-		}
+		for (i = 0; i < m; i++)
+			grad[1 + i] = dks * (2 * 2 * p1->g[i] * p2->g[i] * rr -
+			    s * (p1->e[1 + i] + p2->e[1 + i]));
 		return k->sigma2 * ks;
 	}
-	{
-		/* S = L L^T: dS/dL_rc = e_r (L e_c)^T + (L e_c) e_r^T, so
-		 * da/dL_rc = t1_r g2_c + t2_r g1_c with g = L^T t */
-		double g1[GRF_MAX_DIM + 1], g2[GRF_MAX_DIM + 1];
-		int r, cc;
-		for (j = 0; j < m; j++) {
-			g1[j] = g2[j] = 0;
-			for (i = 0; i < m; i++) {
-				g1[j] += k->L[i * m + j] * t1[i];
-				g2[j] += k->L[i * m + j] * t2[i];
-			}
+	n = 1;
+	for (r = 0; r < m; r++)
+		for (c = 0; c <= r; c++, n++) {
+			double da = p1->t[r] * p2->g[c] + p2->t[r] * p1->g[c];
+			if (r == c)
+				da *= k->L[r * m + c];   /* log parameter */
+			grad[n] = dks * (2 * da * rr - s * (p1->e[n] + p2->e[n]));
 		}
-		n = 1;
-		for (r = 0; r < m; r++)
-			for (cc = 0; cc <= r; cc++, n++) {
-				double da = t1[r] * g2[cc] + t2[r] * g1[cc];
-				double db = 2 * t1[r] * g1[cc];
-				double dc = 2 * t2[r] * g2[cc];
-				double dsv = 2 * da / sq - s * (db / (1 + 2 * b) +
-				    dc / (1 + 2 * c));
-				if (r == cc)
-					dsv *= k->L[r * m + cc]; /* log parameter */
-				grad[n] = dks * dsv;
-			}
-	}
 	return k->sigma2 * ks;
+}
+
+static double
+eval_nn(const grf_kernel *k, const double *x1, const double *x2,
+    double *grad)
+{
+	grf_nn_pt p1, p2;
+
+	grf_kernel_nn_point(k, x1, &p1);
+	grf_kernel_nn_point(k, x2, &p2);
+	return grf_kernel_nn_pair(k, &p1, &p2, grad);
 }
 
 double

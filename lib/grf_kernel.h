@@ -62,6 +62,17 @@ typedef struct grf_kernel {
 	double L[(GRF_MAX_DIM + 1) * (GRF_MAX_DIM + 1)]; /* nn-full: L */
 } grf_kernel;
 
+/* nn, nn-full: what a pair evaluation needs of one point x, for the
+ * current parameters (grf_kernel_nn_point); with these a pair costs an
+ * m-term dot product, an asin and per parameter a few flops, instead of
+ * the three quadratic forms in Sigma of grf_kernel_eval. */
+typedef struct grf_nn_pt {
+	double t[GRF_MAX_DIM + 1];   /* (1, x) */
+	double g[GRF_MAX_DIM + 1];   /* L^T t (Sigma = L L^T): t' Sigma t2 = g.g2 */
+	double r;                    /* 1 / sqrt(1 + 2 t' Sigma t) */
+	double e[GRF_MAX_KPAR];      /* d(t' Sigma t)/dp_j / (1 + 2 t' Sigma t) */
+} grf_nn_pt;
+
 /* Name <-> kind: se ou matern12 (also "exp") matern32 matern52 matern nn
  * nn-full.  grf_kind_parse returns -1 for an unknown name. */
 const char *grf_kind_name(grf_kind kind);
@@ -73,6 +84,14 @@ int grf_kernel_init(grf_kernel *k, grf_kind kind, int dim);
 
 /* Installs the log-parameters p[0..np-1] and decodes them. */
 void grf_kernel_set(grf_kernel *k, const double *p);
+
+/* nn, nn-full: point x's quantities (see grf_nn_pt) into pt, and the
+ * kernel of two points from them (grad as for grf_kernel_eval;
+ * grf_kernel_eval computes nn this way). */
+void grf_kernel_nn_point(const grf_kernel *k, const double *x,
+    grf_nn_pt *pt);
+double grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
+    const grf_nn_pt *p2, double *grad);
 
 /* Name of log-parameter j ("log_sigma2", "log_ell_x", "log_nu", ...)
  * into buf (>= 32 bytes). */

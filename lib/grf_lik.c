@@ -66,11 +66,14 @@ struct grf_lik {
 	int cache_ok[2];
 	double *Yt;                   /* transformed data, valid if yt_ok */
 	double *dK;                   /* dense Fisher: np matrices dK/dtheta */
+	grf_nn_pt *nnp;               /* dense nn, nn-full: per point, for the
+	                                 current parameters */
 	double *Mf;                   /* dense Fisher scratch, npar n x n */
 	double *Ldiag;                /* dense Fisher: the Cholesky factor's
 	                                 diagonal (its L' is K's upper
 	                                 triangle, see eval_dense) */
 	int dk_ok;
+	int keep;                     /* write dK (grf_lik_set_keep) */
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
 	int threads;                  /* dense: threads inside an evaluation */
@@ -337,6 +340,7 @@ grf_lik_free(grf_lik *L)
 	free(L->cv);
 	free(L->cg);
 	free(L->cw);
+	free(L->nnp);
 	free(L);
 }
 
@@ -399,6 +403,9 @@ grf_lik_new(grf_lik **out, const grf_data *d, grf_kind kind, grf_mean mean,
 		}
 		if (grf_kernel_stationary(kind))
 			lattice_classes(L);
+		if ((kind == GRF_NN || kind == GRF_NN_FULL) &&
+		    !(L->nnp = malloc(n * sizeof *L->nnp)))
+			goto oom;
 		if (!(L->K = malloc(n * n * sizeof *L->K)) ||
 		    !(L->r = malloc(n * sizeof *L->r)) ||
 		    !(L->alpha = malloc(n * sizeof *L->alpha)) ||
@@ -509,6 +516,10 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 		if (L->ncls)
 			for (i = j; i < n; i++)
 				L->K[i + n * j] = L->cv[pair_class(L, i, j)];
+		else if (L->nnp)
+			for (i = j; i < n; i++)
+				L->K[i + n * j] = grf_kernel_nn_pair(&L->k, L->nnp + i,
+				    L->nnp + j, NULL);
 		else
 			for (i = j; i < n; i++)
 				L->K[i + n * j] = grf_kernel_eval(&L->k,
@@ -526,6 +537,7 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 	const grf_data *d = L->d;
 	size_t n = d->n, i, j, cl;
 	int c, np = L->k.np;
+	double *dK = L->keep ? L->dK : NULL;
 
 	for (c = 0; c < np; c++)
 		gsum[c] = 0;
@@ -537,15 +549,15 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 			for (i = j + 1; i < n; i++) {
 				cl = pair_class(L, i, j);
 				wsum[cl] += L->alpha[i] * L->alpha[j] - L->K[i + n * j];
-				if (L->dK)
+				if (dK)
 					for (c = 0; c < np; c++)
-						L->dK[(size_t)c * n * n + i + n * j] =
-						    L->dK[(size_t)c * n * n + j + n * i] =
+						dK[(size_t)c * n * n + i + n * j] =
+						    dK[(size_t)c * n * n + j + n * i] =
 						    L->cg[cl * (size_t)np + c];
 			}
-			if (L->dK)
+			if (dK)
 				for (c = 0; c < np; c++)
-					L->dK[(size_t)c * n * n + j + n * j] = L->cg[c];
+					dK[(size_t)c * n * n + j + n * j] = L->cg[c];
 		}
 		for (cl = 0; cl < L->ncls; cl++)
 			if (wsum[cl] != 0)
@@ -560,13 +572,17 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 			    L->K[i + n * j];
 			if (i == j)
 				w *= 0.5;
-			grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj, g);
+			if (L->nnp)
+				grf_kernel_nn_pair(&L->k, L->nnp + i, L->nnp + j, g);
+			else
+				grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj,
+				    g);
 			for (c = 0; c < np; c++)
 				gsum[c] += w * g[c];
-			if (L->dK)   /* kept for the Fisher information */
+			if (dK)   /* kept for the Fisher information */
 				for (c = 0; c < np; c++)
-					L->dK[(size_t)c * n * n + i + n * j] =
-					    L->dK[(size_t)c * n * n + j + n * i] = g[c];
+					dK[(size_t)c * n * n + i + n * j] =
+					    dK[(size_t)c * n * n + j + n * i] = g[c];
 		}
 	}
 }
@@ -738,7 +754,7 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	*ll = -0.5 * quad - 0.5 * logdet - 0.5 * (double)n * LOG_2PI;
 	if (!grad)
 		return RQ_OK;
-	if (L->dK) {
+	if (L->dK && L->keep) {
 		/* kept for the Fisher information: L' in the upper triangle,
 		 * which dpotri leaves alone, and L's diagonal */
 		size_t j;
@@ -764,7 +780,7 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 			for (c = 0; c < np; c++)
 				grad[c] += p.part[a][c];
 	}
-	L->dk_ok = L->dK != NULL;
+	L->dk_ok = L->dK && L->keep;
 	if (L->est_nugget) {
 		double s = 0;
 		for (i = 0; i < n; i++)
@@ -1002,6 +1018,12 @@ grf_lik_eval_mask(grf_lik *L, const double *theta, double *ll, double *grad,
 		if (!isfinite(theta[c]))
 			return rq_err_set(e, RQ_ECOMPUTE, "non-finite parameter");
 	grf_kernel_set(&L->k, theta);
+	if (L->nnp) {
+		size_t i;
+		for (i = 0; i < L->d->n; i++)
+			grf_kernel_nn_point(&L->k, L->d->x + i * (size_t)L->d->dim,
+			    L->nnp + i);
+	}
 	s2 = L->est_nugget ? exp(theta[L->k.np]) : L->fixed_nugget;
 	if (L->path == GRF_PATH_KRON)
 		return eval_kron(L, s2, ll, grad, mask, e);
@@ -1146,7 +1168,16 @@ grf_lik_keep_derivatives(grf_lik *L, rq_err *e)
 		return rq_err_set(e, RQ_ENOMEM, "out of memory for the Fisher "
 		    "information of %zu points", n);
 	}
+	L->keep = 1;
 	return RQ_OK;
+}
+
+void
+grf_lik_set_keep(grf_lik *L, int on)
+{
+	L->keep = on && L->dK;
+	if (!L->keep)
+		L->dk_ok = 0;
 }
 
 int

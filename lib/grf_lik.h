@@ -94,6 +94,10 @@ int grf_lik_fisher(grf_lik *L, const double *theta, double *info,
  * information at that point, I_ab = tr(K^-1 dK_a K^-1 dK_b) / 2, in
  * O(npar n^3) (-1 if no such evaluation preceded it or not dense). */
 int grf_lik_keep_derivatives(grf_lik *L, rq_err *e);
+/* Keeping them costs np n^2 stores an evaluation: off (0) for a phase
+ * that asks no information, on (1) again before one that does (after
+ * grf_lik_keep_derivatives it is on). */
+void grf_lik_set_keep(grf_lik *L, int on);
 int grf_lik_fisher_dense(grf_lik *L, double *info);
 
 /* The 1x1 (nugget fixed) or 2x2 (row-major) block of the Fisher
