@@ -458,6 +458,55 @@ eval_nn(const grf_kernel *k, const double *x1, const double *x2,
 	return grf_kernel_nn_pair(k, &p1, &p2, grad);
 }
 
+int
+grf_kernel_grad_from_value(const grf_kernel *k, const double *x1,
+    const double *x2, double v, double *grad)
+{
+	double u2[GRF_MAX_DIM], r2 = 0, r, s2 = k->sigma2, e;
+	int d, D = k->dim;
+
+	switch (k->kind) {
+	case GRF_OU:
+		grad[0] = v;
+		for (d = 0; d < D; d++)
+			grad[1 + d] = v * fabs(x1[d] - x2[d]) * k->inv_ell[d];
+		return 0;
+	case GRF_SE: case GRF_M12: case GRF_M32: case GRF_M52:
+		break;
+	default:
+		return -1;
+	}
+	for (d = 0; d < D; d++) {
+		double u = (x1[d] - x2[d]) * k->inv_ell[d];
+		u2[d] = u * u;
+		r2 += u2[d];
+	}
+	grad[0] = v;
+	switch (k->kind) {
+	case GRF_SE:
+		for (d = 0; d < D; d++)
+			grad[1 + d] = v * u2[d];
+		break;
+	case GRF_M12:
+		r = sqrt(r2);
+		for (d = 0; d < D; d++)
+			grad[1 + d] = r > 0 ? v * u2[d] / r : 0;
+		break;
+	case GRF_M32:   /* v = s2 (1 + sqrt3 r) e */
+		e = v / (s2 * (1 + SQRT3 * sqrt(r2)));
+		for (d = 0; d < D; d++)
+			grad[1 + d] = s2 * 3 * e * u2[d];
+		break;
+	default:        /* M52: v = s2 (1 + sqrt5 r + 5 r^2 / 3) e */
+		r = sqrt(r2);
+		e = v / (s2 * (1 + SQRT5 * r + 5 * r2 / 3));
+		for (d = 0; d < D; d++)
+			grad[1 + d] = s2 * (5.0 / 3) * (1 + SQRT5 * r) * e * u2[d];
+		break;
+	}
+	return 0;
+}
+
 double
 grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
     double *grad)

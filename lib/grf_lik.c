@@ -74,6 +74,10 @@ struct grf_lik {
 	                                 triangle, see eval_dense) */
 	int dk_ok;
 	int keep;                     /* write dK (grf_lik_set_keep) */
+	int vup;                      /* this evaluation: fill_cols keeps the
+	                                 kernel's values in K's strict upper
+	                                 triangle (dpotrf, dpotri leave it),
+	                                 grad_cols takes them from there */
 	double *dKx2;                 /* Fisher scratch, nx x nx */
 	int yt_ok;
 	int threads;                  /* dense: threads inside an evaluation */
@@ -521,9 +525,13 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 				L->K[i + n * j] = grf_kernel_nn_pair(&L->k, L->nnp + i,
 				    L->nnp + j, NULL);
 		else
-			for (i = j; i < n; i++)
-				L->K[i + n * j] = grf_kernel_eval(&L->k,
+			for (i = j; i < n; i++) {
+				double v = grf_kernel_eval(&L->k,
 				    d->x + i * (size_t)d->dim, xj, NULL);
+				L->K[i + n * j] = v;
+				if (L->vup)
+					L->K[j + n * i] = v;
+			}
 		L->K[j + n * j] += diag;
 	}
 }
@@ -574,7 +582,9 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 				w *= 0.5;
 			if (L->nnp)
 				grf_kernel_nn_pair(&L->k, L->nnp + i, L->nnp + j, g);
-			else
+			else if (!L->vup || i == j ||
+			    grf_kernel_grad_from_value(&L->k, d->x + i *
+			    (size_t)d->dim, xj, L->K[j + n * i], g) != 0)
 				grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj,
 				    g);
 			for (c = 0; c < np; c++)
@@ -695,6 +705,11 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 
 	if (L->ncls)
 		class_tables(L, 0);
+	/* the kernel's values kept for the gradient's pairs: not with the
+	 * Fisher derivatives (their L' takes the upper triangle) */
+	L->vup = grad && !L->ncls && !L->nnp && !(L->dK && L->keep) &&
+	    (L->k.kind == GRF_SE || L->k.kind == GRF_OU || L->k.kind == GRF_M12 ||
+	    L->k.kind == GRF_M32 || L->k.kind == GRF_M52);
 	for (;;) {
 		lapack_int info;
 		fill_dense(L, s2 + jit);
@@ -719,14 +734,16 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	for (i = 0; i < n; i++)
 		logdet += 2 * log(L->K[i + n * i]);
 	memcpy(L->alpha, d->y, n * sizeof *d->y);
-	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, L->K,
+	/* the _work calls skip LAPACKE's O(n^2) NaN scans: the factor
+	 * comes from dpotrf, whose input was scanned */
+	LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, L->K,
 	    (lapack_int)n, L->alpha, (lapack_int)n);
 	memcpy(L->r, d->y, n * sizeof *d->y);
 	if (q) {
 		double A[GRF_MAX_BETA * GRF_MAX_BETA], b[GRF_MAX_BETA];
 		memcpy(L->KiH, L->H, n * (size_t)q * sizeof *L->H);
-		LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, q, L->K,
-		    (lapack_int)n, L->KiH, (lapack_int)n);
+		LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, q,
+		    L->K, (lapack_int)n, L->KiH, (lapack_int)n);
 		for (a = 0; a < q; a++) {
 			b[a] = 0;
 			for (i = 0; i < n; i++)
@@ -764,7 +781,7 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 				L->K[j + n * i] = L->K[i + n * j];
 		}
 	}
-	if (LAPACKE_dpotri(LAPACK_COL_MAJOR, 'L', (lapack_int)n, L->K,
+	if (LAPACKE_dpotri_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, L->K,
 	    (lapack_int)n) != 0)
 		return rq_err_set(e, RQ_ECOMPUTE, "dpotri failed");
 	L->have_inverse = 1;

@@ -180,11 +180,55 @@ test_gradients(void)
 		}
 }
 
+/* grf_kernel_grad_from_value: the gradient from the known value equals
+ * grf_kernel_eval's (round-off), for the kinds it serves; -1 for the
+ * others. */
+static void
+test_grad_from_value(void)
+{
+	int kind;
+	rng_stream r;
+
+	rng_stream_init(&r, 6, 0);
+	for (kind = 0; kind < GRF_NKINDS; kind++) {
+		grf_kernel k;
+		double p[GRF_MAX_KPAR], g[GRF_MAX_KPAR], gv[GRF_MAX_KPAR];
+		double worst = 0, x1[2], x2[2], v;
+		int t, j, rc = 0;
+
+		grf_kernel_init(&k, (grf_kind)kind, 2);
+		for (t = 0; t < 200; t++) {
+			for (j = 0; j < k.np; j++)
+				p[j] = 2 * (rng_uniform(&r) - 0.5);
+			for (j = 0; j < 2; j++) {
+				x1[j] = 3 * (rng_uniform(&r) - 0.5);
+				x2[j] = x1[j] + 4 * (rng_uniform(&r) - 0.5);
+			}
+			grf_kernel_set(&k, p);
+			v = grf_kernel_eval(&k, x1, x2, g);
+			if ((rc = grf_kernel_grad_from_value(&k, x1, x2, v, gv)) != 0)
+				break;
+			for (j = 0; j < k.np; j++)
+				worst = fmax(worst, fabs(gv[j] - g[j]) /
+				    fmax(fabs(g[j]), 1e-300 + 1e-12 * v));
+		}
+		if (kind == GRF_SE || kind == GRF_OU || kind == GRF_M12 ||
+		    kind == GRF_M32 || kind == GRF_M52)
+			OK(rc == 0 && worst < 1e-13, "%s: the gradient from the "
+			    "kernel's value = grf_kernel_eval's (worst relative "
+			    "%.1e)", grf_kind_name((grf_kind)kind), worst);
+		else
+			OK(rc == -1, "%s: no gradient from the value (-1)",
+			    grf_kind_name((grf_kind)kind));
+	}
+}
+
 int
 main(void)
 {
 	test_besselk();
 	test_closed_forms();
 	test_gradients();
+	test_grad_from_value();
 	return tap_done();
 }
