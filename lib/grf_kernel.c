@@ -370,57 +370,57 @@ grf_kernel_factor(const grf_kernel *k, int d, double delta, double *dl)
 }
 
 /* Williams' arcsine kernel (R&W eq. 4.29): k = sigma2 (2/pi) asin(s),
- * s = 2 t' S t2 / sqrt((1 + 2 t1' S t1)(1 + 2 t2' S t2)), t = (1, x).
- * With g = L^T t (S = L L^T; nn: L = diag sqrt(S_ii)) the cross form is
- * g1.g2, and per parameter p
- *   ds/dp = 2 (dS-form)_12 r1 r2 - s (e1_p + e2_p),
- * e_p = d(t' S t)/dp / (1 + 2 t' S t) a per-point quantity. */
+ * s = 2 t1' S t2 / sqrt((1 + 2 t1' S t1)(1 + 2 t2' S t2)), t = (1, x),
+ * and per parameter p
+ *   ds/dp = 2 (t1' dS t2) / sqrt(P) - s (e1_p + e2_p),
+ * e_p = (t' dS t) / (1 + 2 t' S t) a per-point quantity, as are
+ * 1 + 2 t' S t and g = L^T t (S = L L^T).  The sums run in the order of
+ * the pairwise formula, so a pair from two points' quantities has the
+ * bits of the direct evaluation. */
 void
 grf_kernel_nn_point(const grf_kernel *k, const double *x, grf_nn_pt *pt)
 {
 	int m = k->dim + 1, i, j, r, c, n;
-	double b = 0, q;
+	double b = 0;
 
 	pt->t[0] = 1;
 	for (i = 1; i < m; i++)
 		pt->t[i] = x[i - 1];
-	for (j = 0; j < m; j++) {
-		double v = 0;
-		if (k->kind == GRF_NN)
-			v = sqrt(k->S[j * m + j]) * pt->t[j];
-		else
-			for (i = j; i < m; i++)   /* L lower: L_ij = 0 for i < j */
-				v += k->L[i * m + j] * pt->t[i];
-		pt->g[j] = v;
-		b += v * v;
-	}
-	q = 1 + 2 * b;
-	pt->r = 1 / sqrt(q);
+	for (i = 0; i < m; i++)
+		for (j = 0; j < m; j++)
+			b += pt->t[i] * k->S[i * m + j] * pt->t[j];
+	pt->q = 1 + 2 * b;
 	if (k->kind == GRF_NN) {
-		/* dS_ii / dlog s_i = 2 S_ii: d(t'St) = 2 g_i^2 */
+		/* dS_ii / dlog s_i = 2 S_ii */
 		for (i = 0; i < m; i++)
-			pt->e[1 + i] = 2 * pt->g[i] * pt->g[i] / q;
+			pt->e[1 + i] = 2 * k->S[i * m + i] * pt->t[i] * pt->t[i] /
+			    pt->q;
 		return;
 	}
-	/* dS/dL_rc = e_r (L e_c)^T + (L e_c) e_r^T: d(t'St) = 2 t_r g_c;
-	 * the diagonal entries are log parameters (times L_rr) */
+	/* dS/dL_rc = e_r (L e_c)^T + (L e_c) e_r^T: t' dS t = 2 t_r g_c */
+	for (j = 0; j < m; j++) {
+		pt->g[j] = 0;
+		for (i = 0; i < m; i++)
+			pt->g[j] += k->L[i * m + j] * pt->t[i];
+	}
 	n = 1;
 	for (r = 0; r < m; r++)
 		for (c = 0; c <= r; c++, n++)
-			pt->e[n] = 2 * pt->t[r] * pt->g[c] / q *
-			    (r == c ? k->L[r * m + c] : 1);
+			pt->e[n] = 2 * pt->t[r] * pt->g[c] / pt->q;
 }
 
 double
 grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
     const grf_nn_pt *p2, double *grad)
 {
-	int m = k->dim + 1, i, r, c, n;
-	double a = 0, rr = p1->r * p2->r, s, ks, dks;
+	int m = k->dim + 1, i, j, r, c, n;
+	double a = 0, sq, s, ks, dks;
 
 	for (i = 0; i < m; i++)
-		a += p1->g[i] * p2->g[i];
-	s = 2 * a * rr;
+		for (j = 0; j < m; j++)
+			a += p1->t[i] * k->S[i * m + j] * p2->t[j];
+	sq = sqrt(p1->q * p2->q);
+	s = 2 * a / sq;
 	if (s > NN_SMAX)
 		s = NN_SMAX;
 	if (s < -NN_SMAX)
@@ -431,18 +431,21 @@ grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
 	grad[0] = k->sigma2 * ks;
 	dks = k->sigma2 * (2 / PI) / sqrt(1 - s * s);
 	if (k->kind == GRF_NN) {
-		for (i = 0; i < m; i++)
-			grad[1 + i] = dks * (2 * 2 * p1->g[i] * p2->g[i] * rr -
-			    s * (p1->e[1 + i] + p2->e[1 + i]));
+		for (i = 0; i < m; i++) {
+			double da = 2 * k->S[i * m + i] * p1->t[i] * p2->t[i];
+			grad[1 + i] = dks * (2 * da / sq - s * (p1->e[1 + i] +
+			    p2->e[1 + i]));
+		}
 		return k->sigma2 * ks;
 	}
 	n = 1;
 	for (r = 0; r < m; r++)
 		for (c = 0; c <= r; c++, n++) {
 			double da = p1->t[r] * p2->g[c] + p2->t[r] * p1->g[c];
+			double dsv = 2 * da / sq - s * (p1->e[n] + p2->e[n]);
 			if (r == c)
-				da *= k->L[r * m + c];   /* log parameter */
-			grad[n] = dks * (2 * da * rr - s * (p1->e[n] + p2->e[n]));
+				dsv *= k->L[r * m + c]; /* log parameter */
+			grad[n] = dks * dsv;
 		}
 	return k->sigma2 * ks;
 }

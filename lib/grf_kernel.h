@@ -63,14 +63,14 @@ typedef struct grf_kernel {
 } grf_kernel;
 
 /* nn, nn-full: what a pair evaluation needs of one point x, for the
- * current parameters (grf_kernel_nn_point); with these a pair costs an
- * m-term dot product, an asin and per parameter a few flops, instead of
- * the three quadratic forms in Sigma of grf_kernel_eval. */
+ * current parameters (grf_kernel_nn_point): a pair then costs the
+ * cross form in Sigma, an asin and per parameter a few flops, instead
+ * of three quadratic forms and the parameter terms of each point. */
 typedef struct grf_nn_pt {
 	double t[GRF_MAX_DIM + 1];   /* (1, x) */
-	double g[GRF_MAX_DIM + 1];   /* L^T t (Sigma = L L^T): t' Sigma t2 = g.g2 */
-	double r;                    /* 1 / sqrt(1 + 2 t' Sigma t) */
-	double e[GRF_MAX_KPAR];      /* d(t' Sigma t)/dp_j / (1 + 2 t' Sigma t) */
+	double g[GRF_MAX_DIM + 1];   /* nn-full: L^T t (Sigma = L L^T) */
+	double q;                    /* 1 + 2 t' Sigma t */
+	double e[GRF_MAX_KPAR];      /* (t' dSigma/dp_j t) / q */
 } grf_nn_pt;
 
 /* Name <-> kind: se ou matern12 (also "exp") matern32 matern52 matern nn
