@@ -107,6 +107,10 @@ struct objctx {
 	 * their -log L: a start that comes near one stops */
 	const double *bx, *bf;
 	int nb;
+	/* dense stationary kernels: Fisher scoring once BFGS struggles
+	 * (lazy_hess), its derivative matrices kept from then on (kept),
+	 * the evaluation that switches them on counted in extra */
+	int lazy, kept, extra;
 };
 
 /* 1 when theta (all npar parameters) lies in the basin of an optimum
@@ -142,6 +146,27 @@ dense_hess(void *c, const double *x, double *H)
 	struct objctx *o = c;
 
 	(void)x;
+	return grf_lik_fisher_dense(o->L, H);
+}
+
+static int objective(void *c, const double *x, double *f, double *g);
+
+/* The Fisher information at x for a BFGS that struggles: the first call
+ * keeps the derivative matrices from then on and evaluates x again to
+ * have them. */
+static int
+lazy_hess(void *c, const double *x, double *H)
+{
+	struct objctx *o = c;
+
+	if (!o->kept) {
+		double f, g[GRF_MAX_PAR];
+		grf_lik_set_keep(o->L, 1);
+		o->kept = 1;
+		o->extra++;
+		if (objective(c, x, &f, g) != 0)
+			return -1;
+	}
 	return grf_lik_fisher_dense(o->L, H);
 }
 
@@ -641,9 +666,18 @@ maximize(struct objctx *oc, int n, double *x, const double *lo,
 	} else {
 		if (oc->fisher)
 			oo.hess = dense_hess;
+		else if (oc->lazy) {
+			oo.hess = lazy_hess;
+			oo.hess_lazy = 1;
+			oc->kept = oc->extra = 0;
+		}
 		if (oc->nb)
 			oo.stop = basin_stop;
 		rc = grf_opt_minimize(n, x, lo, hi, objective, oc, &oo, res, e);
+		if (!oc->fisher && oc->lazy) {
+			grf_lik_set_keep(oc->L, 0);
+			res->evaluations += oc->extra;
+		}
 	}
 	if (rc == RQ_ECOMPUTE && oc->failed)
 		rq_err_set(e, RQ_ECOMPUTE, "%s", oc->err.msg);
@@ -1113,11 +1147,13 @@ workspaces(const grf_data *d, const grf_fit_opts *o, int nthreads,
 		 * evaluations with gradient (measured in CPU time, n = 603)
 		 * and BFGS is cheaper */
 		if (grf_lik_path(L[t]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN &&
-		    (fisher_kind(o->kind) || (t == 0 && polish_kind(o->kind)))) {
+		    (fisher_kind(o->kind) || (t == 0 && (polish_kind(o->kind) ||
+		    grf_kernel_stationary(o->kind))))) {
 			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
 				return rc;
 			oc[t].fisher = fisher_kind(o->kind);
-			/* the polish's workspace: BFGS first, no information */
+			/* the polish's workspace and the starts' (lazy, below):
+			 * BFGS first, no derivatives written */
 			grf_lik_set_keep(L[t], oc[t].fisher);
 		}
 	}
@@ -1239,6 +1275,12 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	oc[0].npar = n;
 	oc[0].bx = w.bx;
 	oc[0].bf = w.bfc;
+	/* the starts (on workspace 0 alone, which keeps derivative
+	 * matrices) hand over to Fisher scoring where BFGS struggles; the
+	 * profile ends, on any thread, do not (with it there, in every
+	 * workspace, the ill-posed cases took more evaluations, not fewer) */
+	oc[0].lazy = !oc[0].fisher && grf_kernel_stationary(o->kind) &&
+	    grf_lik_path(L[0]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN;
 	for (s = 0; s < nstart; s++) {
 		run_start(&w, s, 0);
 		if (w.src[s] == RQ_OK && w.sres[s].status != GRF_OPT_STOPPED) {
@@ -1248,6 +1290,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		}
 	}
 	oc[0].nb = 0;
+	oc[0].lazy = 0;
 	grf_lik_set_threads(L[0], 1);
 	for (s = 0; s < nstart; s++) {
 		r->evaluations += w.sres[s].evaluations;

@@ -176,12 +176,12 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
     grf_opt_fn fn, void *ctx, const grf_opt_opts *opts,
     grf_opt_result *res, rq_err *e)
 {
-	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL, NULL, 0, 0 };
+	grf_opt_opts o = { 200, 1e-6, 1e-12, 2.0, NULL, NULL, NULL, 0, 0, 0 };
 	/* the last slow_iters + 1 iterates and their f (ring buffers) */
 	double hx[(GRF_OPT_SLOW_MAXW + 1) * GRF_OPT_MAXN];
 	double hf[GRF_OPT_SLOW_MAXW + 1];
 	double Hx[GRF_OPT_MAXN * GRF_OPT_MAXN], Fx[GRF_OPT_MAXN * GRF_OPT_MAXN];
-	int have_hx = 0;
+	int have_hx = 0, use_hess, struggle = 0;
 	double H[GRF_OPT_MAXN * GRF_OPT_MAXN], g[GRF_OPT_MAXN], d[GRF_OPT_MAXN];
 	double xt[GRF_OPT_MAXN], gt[GRF_OPT_MAXN], s[GRF_OPT_MAXN], y[GRF_OPT_MAXN];
 	double f, ft = 0;
@@ -212,7 +212,8 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 	memcpy(hx, x, (size_t)n * sizeof *x);
 	hf[0] = f;
 	identity(n, H);
-	if (o.hess) {
+	use_hess = o.hess && !o.hess_lazy;
+	if (use_hess) {
 		have_hx = o.hess(ctx, x, Fx) == 0;
 		memcpy(Hx, Fx, sizeof Hx);
 	}
@@ -320,7 +321,13 @@ grf_opt_minimize(int n, double *x, const double *lo, const double *hi,
 		memcpy(x, xt, (size_t)n * sizeof *x);
 		memcpy(g, gt, (size_t)n * sizeof *g);
 		f = ft;
-		if (o.hess) {
+		if (o.hess && !use_hess) {
+			/* lazy: BFGS until its line searches keep cutting the
+			 * step (a narrow curved valley it zig-zags in) */
+			struggle = k >= 3 || tries >= 2 ? struggle + 1 : 0;
+			use_hess = struggle >= GRF_OPT_STRUGGLE;
+		}
+		if (use_hess) {
 			have_hx = o.hess(ctx, x, Fx) == 0;
 			memcpy(Hx, Fx, sizeof Hx);
 			if (have_hx)

@@ -23,6 +23,7 @@
 #include "err.h"
 
 #define GRF_OPT_MAXN 32
+#define GRF_OPT_STRUGGLE 3
 
 /* Evaluates f(x) and its gradient g.  Returns 0, or non-zero when f
  * cannot be evaluated at x (the line search then backs off). */
@@ -54,6 +55,10 @@ typedef struct grf_opt_opts {
 	 * or at infinity, where neither tolerance above ends the search. */
 	int slow_iters;
 	double slow_gain;
+	/* 1: hess is called only once BFGS struggles (GRF_OPT_STRUGGLE
+	 * iterations in a row whose step needed 3 or more halvings or the
+	 * steepest-descent retry), and from then on at every iterate */
+	int hess_lazy;
 } grf_opt_opts;
 
 typedef enum grf_opt_status {

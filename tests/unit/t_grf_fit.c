@@ -26,7 +26,8 @@
 /* Upper bounds of the (deterministic) evaluation counts: a regression
  * of the optimiser shows here */
 #define EVAL_WELL_POSED 40
-#define EVAL_ILL_POSED 2000   /* measured 1788: BFGS chasing ell_y to its bound */
+#define EVAL_ILL_POSED 1550   /* measured 1411 (1788 before BFGS handed over to
+                                 Fisher scoring where it struggles) */
 
 /* n points in [0, X] x [0, Y] and a draw of kernel k plus noise. */
 static grf_data

@@ -32,15 +32,17 @@ quad(void *ctx, const double *x, double *f, double *g)
 	return 0;
 }
 
+static double rosen_c = 100;   /* the valley's steepness */
+
 static int
 rosen(void *ctx, const double *x, double *f, double *g)
 {
 	double a = x[1] - x[0] * x[0], b = 1 - x[0];
 
 	(void)ctx;
-	*f = 100 * a * a + b * b;
-	g[0] = -400 * a * x[0] - 2 * b;
-	g[1] = 200 * a;
+	*f = rosen_c * a * a + b * b;
+	g[0] = -4 * rosen_c * a * x[0] - 2 * b;
+	g[1] = 2 * rosen_c * a;
 	return 0;
 }
 
@@ -68,6 +70,30 @@ ridge(void *ctx, const double *x, double *f, double *g)
 	*f = (x[1] - 0.5) * (x[1] - 0.5) - 1e-3 * log1p(x[0]);
 	g[0] = -1e-3 / (1 + x[0]);
 	g[1] = 2 * (x[1] - 0.5);
+	return 0;
+}
+
+/* Rosenbrock's Hessian (a curvature callback), counting its calls */
+static int hess_calls;
+
+static int
+rosen_hess(void *ctx, const double *x, double *H)
+{
+	(void)ctx;
+	hess_calls++;
+	H[0] = 12 * rosen_c * x[0] * x[0] - 4 * rosen_c * x[1] + 2;
+	H[1] = H[2] = -4 * rosen_c * x[0];
+	H[3] = 2 * rosen_c;
+	return H[0] > 0 && H[0] * H[3] - H[1] * H[2] > 0 ? 0 : -1;
+}
+
+static int
+quad_hess(void *ctx, const double *x, double *H)
+{
+	(void)ctx;
+	(void)x;
+	hess_calls++;
+	memcpy(H, A3, sizeof A3);
 	return 0;
 }
 
@@ -178,6 +204,30 @@ main(void)
 		    "  a quadratic still converges to its minimiser with the slow "
 		    "stop on (%d iterations, %s)", r.iterations,
 		    grf_opt_status_name(r.status));
+	}
+	{
+		/* hess_lazy: the curvature only once BFGS struggles */
+		double lr[2] = { -5, -5 }, hr[2] = { 5, 5 }, z[2] = { -1.2, 1 };
+		double lq[3] = { -10, -10, -10 }, hq[3] = { 10, 10, 10 };
+		double w[3] = { 5, 5, 5 };
+		grf_opt_opts o = { .maxit = 500, .gtol = 1e-9, .ftol = 1e-15,
+			.hess = quad_hess, .hess_lazy = 1 };
+		hess_calls = 0;
+		grf_opt_minimize(3, w, lq, hq, quad, NULL, &o, &r, &e);
+		OK(hess_calls == 0 && fabs(w[0] - 1) < 1e-8 && fabs(w[1] + 2) <
+		    1e-8, "hess_lazy: a quadratic BFGS solves alone never asks for "
+		    "the curvature (%d calls, %d iterations)", hess_calls,
+		    r.iterations);
+		o.hess = rosen_hess;
+		hess_calls = 0;
+		rosen_c = 1e4;
+		grf_opt_minimize(2, z, lr, hr, rosen, NULL, &o, &r, &e);
+		OK(fabs(z[0] - 1) < 1e-6 && fabs(z[1] - 1) < 1e-6,
+		    "  a steep Rosenbrock valley (100 x): (1, 1) (%d iterations, "
+		    "%d curvatures: its full steps need no hand-over)",
+		    r.iterations, hess_calls);
+		rosen_c = 100;
+		/* the hand-over itself: t_grf_fit's identical slices */
 	}
 	return tap_done();
 }
