@@ -3,6 +3,7 @@
  * measured x,y,z (or x,z) points; writes a grf-model file.
  */
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -131,27 +132,40 @@ read_points(FILE *fp, const char *name, double unit_opt, grf_data *d,
 	csvio_reader_free(r);
 }
 
+/* The bytes a dense fit of kind needs: 8 n^2 for each thread's
+ * covariance, and for the Fisher information a derivative matrix per
+ * kernel parameter and one per estimated parameter (grf_lik.c); 0 on the
+ * Kronecker path (gridded data: only the grid's factors). */
+static double
+memory_need(const grf_data *d, grf_kind kind, const grf_fit_opts *o)
+{
+	size_t nx, ny;
+	grf_kernel k;
+
+	if (grf_kernel_init(&k, kind, d->dim) != 0 ||
+	    (o->path != GRF_PATH_DENSE && grf_kernel_separable(kind) &&
+	    grf_data_grid(d, &nx, &ny)))
+		return 0;
+	return 8.0 * (double)d->n * (double)d->n * (o->threads + 2 * k.np +
+	    (o->est_nugget ? 1 : 0));
+}
+
+static double
+memory_have(void)
+{
+	long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+
+	return pages <= 0 || psz <= 0 ? INFINITY : (double)pages * (double)psz;
+}
+
 /* RQ_EARG with the estimate in e if a dense fit of kind would not fit
- * in physical memory: 8 n^2 bytes for each thread's covariance, and for
- * the Fisher information a derivative matrix per kernel parameter and
- * one per estimated parameter (grf_lik.c); else 0.  Checked before any
- * fitting.  The Kronecker path on gridded data needs only the grid's
- * factors. */
+ * in physical memory, else 0; checked before any fitting. */
 static int
 memory_refusal(const grf_data *d, grf_kind kind, const grf_fit_opts *o,
     rq_err *e)
 {
-	long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
-	size_t nx, ny;
-	grf_kernel k;
-	double need, have = (double)pages * (double)psz;
+	double need = memory_need(d, kind, o), have = memory_have();
 
-	if (pages <= 0 || psz <= 0 || grf_kernel_init(&k, kind, d->dim) != 0 ||
-	    (o->path != GRF_PATH_DENSE && grf_kernel_separable(kind) &&
-	    grf_data_grid(d, &nx, &ny)))
-		return 0;
-	need = 8.0 * (double)d->n * (double)d->n * (o->threads + 2 * k.np +
-	    (o->est_nugget ? 1 : 0));
 	if (need <= have)
 		return 0;
 	return rq_err_set(e, RQ_EARG, "%s: %zu points on the dense path need "
@@ -166,6 +180,44 @@ struct ranked {
 	int ok;
 	char err[256];
 };
+
+/* -k all: a chain of kernels fitted one after another, a nested kernel
+ * from the special cases fitted before it in the chain (matern from
+ * matern12/32/52, nn-full from nn); rk is indexed by kind. */
+struct chain {
+	const grf_data *d;
+	grf_fit_opts o;
+	struct ranked *rk;
+	const grf_kind *kinds;
+	int nkinds;
+};
+
+static void *
+fit_chain(void *arg)
+{
+	struct chain *c = arg;
+	int i, j;
+
+	for (i = 0; i < c->nkinds; i++) {
+		grf_fit_opts o = c->o;
+		struct ranked *r = &c->rk[c->kinds[i]];
+		rq_err e;
+		o.kind = c->kinds[i];
+		for (j = 0, o.nnest = 0; j < i && o.nnest < 3; j++) {
+			const struct ranked *q = &c->rk[c->kinds[j]];
+			if (q->ok && ((o.kind == GRF_NN_FULL && q->kind == GRF_NN) ||
+			    (o.kind == GRF_MATERN && q->kind >= GRF_M12 &&
+			    q->kind <= GRF_M52)))
+				o.nest[o.nnest++] = &q->fit;
+		}
+		r->kind = o.kind;
+		r->ok = memory_refusal(c->d, o.kind, &o, &e) == 0 &&
+		    grf_fit_run(c->d, &o, &r->fit, &e) == RQ_OK;
+		if (!r->ok)
+			snprintf(r->err, sizeof r->err, "%.255s", e.msg);
+	}
+	return NULL;
+}
 
 static double
 criterion(const grf_fit *f, int sel)
@@ -352,27 +404,33 @@ main(int argc, char **argv)
 		/* the ranking needs the optima only: the profile intervals are
 		 * computed for the selected kernel alone, below */
 		int want_profile = o.profile;
-		o.profile = 0;
-		for (i = 0; i < GRF_NKINDS; i++) {
-			int k2;
-			rk[nk].kind = (grf_kind)i;
-			o.kind = (grf_kind)i;
-			/* nested kernels start from their special cases' optima
-			 * (matern: matern12/32/52; nn-full: nn), fitted above */
-			for (k2 = 0, o.nnest = 0; k2 < nk && o.nnest < 3; k2++)
-				if (rk[k2].ok && ((o.kind == GRF_NN_FULL &&
-				    rk[k2].kind == GRF_NN) || (o.kind == GRF_MATERN &&
-				    rk[k2].kind >= GRF_M12 && rk[k2].kind <= GRF_M52)))
-					o.nest[o.nnest++] = &rk[k2].fit;
-			rk[nk].ok = memory_refusal(&d, o.kind, &o, &e) == 0 &&
-			    grf_fit_run(&d, &o, &rk[nk].fit, &e) == RQ_OK;
-			if (!rk[nk].ok)
-				snprintf(rk[nk].err, sizeof rk[nk].err, "%.255s", e.msg);
-			else if (best < 0 || criterion(&rk[nk].fit, sel) <
-			    criterion(&rk[best].fit, sel))
-				best = nk;
-			nk++;
+		/* two chains, each kernel after the special cases it nests:
+		 * with two threads or more, and memory for both chains' largest
+		 * fits (matern's and nn-full's parameters), they run side by
+		 * side on half the threads each (a fit's result does not depend
+		 * on its thread count: the same bytes) */
+		static const grf_kind ka[] = { GRF_SE, GRF_OU, GRF_M12, GRF_M32,
+			GRF_M52, GRF_MATERN }, kb[] = { GRF_NN, GRF_NN_FULL };
+		struct chain ca = { &d, o, rk, ka, 6 }, cb = { &d, o, rk, kb, 2 };
+		pthread_t tb;
+		ca.o.profile = cb.o.profile = 0;
+		cb.o.threads = o.threads / 2;
+		ca.o.threads = o.threads - cb.o.threads;
+		if (o.threads >= 2 && memory_need(&d, GRF_MATERN, &ca.o) +
+		    memory_need(&d, GRF_NN_FULL, &cb.o) <= memory_have()) {
+			if (pthread_create(&tb, NULL, fit_chain, &cb) != 0)
+				die("cannot start a thread");
+			fit_chain(&ca);
+			pthread_join(tb, NULL);
+		} else {
+			ca.o.threads = cb.o.threads = o.threads;
+			fit_chain(&ca);
+			fit_chain(&cb);
 		}
+		for (nk = 0; nk < GRF_NKINDS; nk++)
+			if (rk[nk].ok && (best < 0 || criterion(&rk[nk].fit, sel) <
+			    criterion(&rk[best].fit, sel)))
+				best = nk;
 		if (best < 0)
 			die("no kernel could be fitted: %s", rk[0].err);
 		o.profile = want_profile;

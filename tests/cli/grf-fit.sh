@@ -143,6 +143,11 @@ check "a failed fit leaves no -o file" sh -c "$F -o bad.grf two.csv 2>/dev/null;
 road-to-rgr -o bb.rgrd "$RQ_TOP/samples/roads/belgian_block.crg" 2> /dev/null
 road-to-rgr -R 730/733/-1.2/1.2 -I 0.05/1.2 -f xyz bb.rgrd > bb.csv
 $F -v -k all --mean const --restarts 1 --profile no --table bb-rank.csv -o bb.grf bb.csv 2> bb.err
+for j in 1 2; do
+	$F -j $j -k all --mean const --restarts 1 --profile no --table bb-rank$j.csv -o bb$j.grf bb.csv 2> /dev/null
+done
+check "Belgian block -k all: -j 1 (one chain of kernels after the other) and -j 2 (side by side) give the same model and table" \
+    sh -c "cmp -s bb1.grf bb2.grf && cmp -s bb-rank1.csv bb-rank2.csv && cmp -s bb1.grf bb.grf"
 llk() { awk -F, -v k="$1" '$2 == k { print $3 }' bb-rank.csv; }
 atleast() { # a b: a >= b - 1e-9 |b|
 	awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && b != "" && a >= b - 1e-9 * (b < 0 ? -b : b)) }'
