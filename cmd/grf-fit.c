@@ -401,9 +401,6 @@ main(int argc, char **argv)
 	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
 		die_err(&e);
 	if (all) {
-		/* the ranking needs the optima only: the profile intervals are
-		 * computed for the selected kernel alone, below */
-		int want_profile = o.profile;
 		/* two chains, each kernel after the special cases it nests:
 		 * with two threads or more, and memory for both chains' largest
 		 * fits (matern's and nn-full's parameters), they run side by
@@ -413,6 +410,8 @@ main(int argc, char **argv)
 			GRF_M52, GRF_MATERN }, kb[] = { GRF_NN, GRF_NN_FULL };
 		struct chain ca = { &d, o, rk, ka, 6 }, cb = { &d, o, rk, kb, 2 };
 		pthread_t tb;
+		/* the ranking needs the optima only: the profile intervals are
+		 * computed for the selected kernel alone, below */
 		ca.o.profile = cb.o.profile = 0;
 		cb.o.threads = o.threads / 2;
 		ca.o.threads = o.threads - cb.o.threads;
@@ -433,7 +432,6 @@ main(int argc, char **argv)
 				best = nk;
 		if (best < 0)
 			die("no kernel could be fitted: %s", rk[0].err);
-		o.profile = want_profile;
 		if (o.profile && grf_fit_profiles(&d, &o, &rk[best].fit, &e) !=
 		    RQ_OK)
 			die_err(&e);

@@ -107,10 +107,11 @@ struct objctx {
 	 * their -log L: a start that comes near one stops */
 	const double *bx, *bf;
 	int nb;
-	/* dense stationary kernels: Fisher scoring once BFGS struggles
-	 * (lazy_hess), its derivative matrices kept from then on (kept),
-	 * the evaluation that switches them on counted in extra */
-	int lazy, kept, extra;
+	/* dense stationary kernels whose workspace keeps derivative
+	 * matrices (lazy_ok): in the phase that sets lazy, Fisher scoring
+	 * once BFGS struggles (lazy_hess), the matrices kept from then on
+	 * (kept), the evaluation that switches them on counted in extra */
+	int lazy_ok, lazy, kept, extra;
 };
 
 /* 1 when theta (all npar parameters) lies in the basin of an optimum
@@ -674,7 +675,7 @@ maximize(struct objctx *oc, int n, double *x, const double *lo,
 		if (oc->nb)
 			oo.stop = basin_stop;
 		rc = grf_opt_minimize(n, x, lo, hi, objective, oc, &oo, res, e);
-		if (!oc->fisher && oc->lazy) {
+		if (oc->lazy) {
 			grf_lik_set_keep(oc->L, 0);
 			res->evaluations += oc->extra;
 		}
@@ -1152,6 +1153,8 @@ workspaces(const grf_data *d, const grf_fit_opts *o, int nthreads,
 			if ((rc = grf_lik_keep_derivatives(L[t], e)) != RQ_OK)
 				return rc;
 			oc[t].fisher = fisher_kind(o->kind);
+			oc[t].lazy_ok = !oc[t].fisher &&
+			    grf_kernel_stationary(o->kind);
 			/* the polish's workspace and the starts' (lazy, below):
 			 * BFGS first, no derivatives written */
 			grf_lik_set_keep(L[t], oc[t].fisher);
@@ -1279,8 +1282,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	 * matrices) hand over to Fisher scoring where BFGS struggles; the
 	 * profile ends, on any thread, do not (with it there, in every
 	 * workspace, the ill-posed cases took more evaluations, not fewer) */
-	oc[0].lazy = !oc[0].fisher && grf_kernel_stationary(o->kind) &&
-	    grf_lik_path(L[0]) == GRF_PATH_DENSE && d->n <= FISHER_MAXN;
+	oc[0].lazy = oc[0].lazy_ok;
 	for (s = 0; s < nstart; s++) {
 		run_start(&w, s, 0);
 		if (w.src[s] == RQ_OK && w.sres[s].status != GRF_OPT_STOPPED) {

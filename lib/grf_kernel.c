@@ -462,22 +462,24 @@ eval_nn(const grf_kernel *k, const double *x1, const double *x2,
 }
 
 int
+grf_kernel_grad_from_value_ok(grf_kind kind)
+{
+	return kind == GRF_SE || kind == GRF_OU || kind == GRF_M12 ||
+	    kind == GRF_M32 || kind == GRF_M52;
+}
+
+void
 grf_kernel_grad_from_value(const grf_kernel *k, const double *x1,
     const double *x2, double v, double *grad)
 {
 	double u2[GRF_MAX_DIM], r2 = 0, r, s2 = k->sigma2, e;
 	int d, D = k->dim;
 
-	switch (k->kind) {
-	case GRF_OU:
+	if (k->kind == GRF_OU) {
 		grad[0] = v;
 		for (d = 0; d < D; d++)
 			grad[1 + d] = v * fabs(x1[d] - x2[d]) * k->inv_ell[d];
-		return 0;
-	case GRF_SE: case GRF_M12: case GRF_M32: case GRF_M52:
-		break;
-	default:
-		return -1;
+		return;
 	}
 	for (d = 0; d < D; d++) {
 		double u = (x1[d] - x2[d]) * k->inv_ell[d];
@@ -507,7 +509,6 @@ grf_kernel_grad_from_value(const grf_kernel *k, const double *x1,
 			grad[1 + d] = s2 * (5.0 / 3) * (1 + SQRT5 * r) * e * u2[d];
 		break;
 	}
-	return 0;
 }
 
 double

@@ -85,11 +85,11 @@ int grf_kernel_init(grf_kernel *k, grf_kind kind, int dim);
 /* Installs the log-parameters p[0..np-1] and decodes them. */
 void grf_kernel_set(grf_kernel *k, const double *p);
 
-/* The gradient (as grf_kernel_eval's) of a stationary kernel whose
- * value v = k(x1, x2) is known, without its exponential: se, ou,
- * matern12/32/52 (0); -1 for the other kinds (then call
- * grf_kernel_eval). */
-int grf_kernel_grad_from_value(const grf_kernel *k, const double *x1,
+/* 1 for the kinds whose gradient follows from the kernel's value
+ * without its exponential (se, ou, matern12/32/52), and that gradient
+ * (as grf_kernel_eval's) for such a kind, v = k(x1, x2). */
+int grf_kernel_grad_from_value_ok(grf_kind kind);
+void grf_kernel_grad_from_value(const grf_kernel *k, const double *x1,
     const double *x2, double v, double *grad);
 
 /* nn, nn-full: point x's quantities (see grf_nn_pt) into pt, and the

@@ -582,9 +582,10 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 				w *= 0.5;
 			if (L->nnp)
 				grf_kernel_nn_pair(&L->k, L->nnp + i, L->nnp + j, g);
-			else if (!L->vup || i == j ||
-			    grf_kernel_grad_from_value(&L->k, d->x + i *
-			    (size_t)d->dim, xj, L->K[j + n * i], g) != 0)
+			else if (L->vup && i != j)
+				grf_kernel_grad_from_value(&L->k, d->x + i *
+				    (size_t)d->dim, xj, L->K[j + n * i], g);
+			else
 				grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj,
 				    g);
 			for (c = 0; c < np; c++)
@@ -707,9 +708,8 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 		class_tables(L, 0);
 	/* the kernel's values kept for the gradient's pairs: not with the
 	 * Fisher derivatives (their L' takes the upper triangle) */
-	L->vup = grad && !L->ncls && !L->nnp && !(L->dK && L->keep) &&
-	    (L->k.kind == GRF_SE || L->k.kind == GRF_OU || L->k.kind == GRF_M12 ||
-	    L->k.kind == GRF_M32 || L->k.kind == GRF_M52);
+	L->vup = grad && !L->ncls && !(L->dK && L->keep) &&
+	    grf_kernel_grad_from_value_ok(L->k.kind);
 	for (;;) {
 		lapack_int info;
 		fill_dense(L, s2 + jit);

@@ -181,8 +181,8 @@ test_gradients(void)
 }
 
 /* grf_kernel_grad_from_value: the gradient from the known value equals
- * grf_kernel_eval's (round-off), for the kinds it serves; -1 for the
- * others. */
+ * grf_kernel_eval's (round-off), for the kinds it serves, and those are
+ * se, ou and matern12/32/52. */
 static void
 test_grad_from_value(void)
 {
@@ -194,8 +194,13 @@ test_grad_from_value(void)
 		grf_kernel k;
 		double p[GRF_MAX_KPAR], g[GRF_MAX_KPAR], gv[GRF_MAX_KPAR];
 		double worst = 0, x1[2], x2[2], v;
-		int t, j, rc = 0;
+		int t, j, want = kind == GRF_SE || kind == GRF_OU ||
+		    kind == GRF_M12 || kind == GRF_M32 || kind == GRF_M52;
 
+		if (!OK(grf_kernel_grad_from_value_ok((grf_kind)kind) == want,
+		    "%s: %s gradient from the value",
+		    grf_kind_name((grf_kind)kind), want ? "a" : "no") || !want)
+			continue;
 		grf_kernel_init(&k, (grf_kind)kind, 2);
 		for (t = 0; t < 200; t++) {
 			for (j = 0; j < k.np; j++)
@@ -206,20 +211,13 @@ test_grad_from_value(void)
 			}
 			grf_kernel_set(&k, p);
 			v = grf_kernel_eval(&k, x1, x2, g);
-			if ((rc = grf_kernel_grad_from_value(&k, x1, x2, v, gv)) != 0)
-				break;
+			grf_kernel_grad_from_value(&k, x1, x2, v, gv);
 			for (j = 0; j < k.np; j++)
 				worst = fmax(worst, fabs(gv[j] - g[j]) /
 				    fmax(fabs(g[j]), 1e-300 + 1e-12 * v));
 		}
-		if (kind == GRF_SE || kind == GRF_OU || kind == GRF_M12 ||
-		    kind == GRF_M32 || kind == GRF_M52)
-			OK(rc == 0 && worst < 1e-13, "%s: the gradient from the "
-			    "kernel's value = grf_kernel_eval's (worst relative "
-			    "%.1e)", grf_kind_name((grf_kind)kind), worst);
-		else
-			OK(rc == -1, "%s: no gradient from the value (-1)",
-			    grf_kind_name((grf_kind)kind));
+		OK(worst < 1e-13, "%s:   = grf_kernel_eval's (worst relative "
+		    "%.1e)", grf_kind_name((grf_kind)kind), worst);
 	}
 }
 

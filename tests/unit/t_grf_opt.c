@@ -32,17 +32,15 @@ quad(void *ctx, const double *x, double *f, double *g)
 	return 0;
 }
 
-static double rosen_c = 100;   /* the valley's steepness */
-
 static int
 rosen(void *ctx, const double *x, double *f, double *g)
 {
 	double a = x[1] - x[0] * x[0], b = 1 - x[0];
 
 	(void)ctx;
-	*f = rosen_c * a * a + b * b;
-	g[0] = -4 * rosen_c * a * x[0] - 2 * b;
-	g[1] = 2 * rosen_c * a;
+	*f = 100 * a * a + b * b;
+	g[0] = -400 * a * x[0] - 2 * b;
+	g[1] = 200 * a;
 	return 0;
 }
 
@@ -73,18 +71,42 @@ ridge(void *ctx, const double *x, double *f, double *g)
 	return 0;
 }
 
-/* Rosenbrock's Hessian (a curvature callback), counting its calls */
+/* |x - 1|^P + 100 |y - x|^P, P = 1.01: a valley whose curvature grows
+ * without bound towards its floor and minimum, so that BFGS's steps
+ * overshoot and its line searches keep cutting them; and its Hessian
+ * (a curvature callback), counting its calls */
+#define KINK_P 1.01
 static int hess_calls;
 
 static int
-rosen_hess(void *ctx, const double *x, double *H)
+kink(void *ctx, const double *x, double *f, double *g)
 {
+	double u = x[0] - 1, v = x[1] - x[0];
+	double du = KINK_P * pow(fabs(u), KINK_P - 1) * (u > 0 ? 1 : -1);
+	double dv = 100 * KINK_P * pow(fabs(v), KINK_P - 1) * (v > 0 ? 1 : -1);
+
+	(void)ctx;
+	*f = pow(fabs(u), KINK_P) + 100 * pow(fabs(v), KINK_P);
+	g[0] = du - dv;
+	g[1] = dv;
+	return 0;
+}
+
+static int
+kink_hess(void *ctx, const double *x, double *H)
+{
+	double u = fabs(x[0] - 1), v = fabs(x[1] - x[0]);
+	double hu = KINK_P * (KINK_P - 1) * pow(u, KINK_P - 2);
+	double hv = 100 * KINK_P * (KINK_P - 1) * pow(v, KINK_P - 2);
+
 	(void)ctx;
 	hess_calls++;
-	H[0] = 12 * rosen_c * x[0] * x[0] - 4 * rosen_c * x[1] + 2;
-	H[1] = H[2] = -4 * rosen_c * x[0];
-	H[3] = 2 * rosen_c;
-	return H[0] > 0 && H[0] * H[3] - H[1] * H[2] > 0 ? 0 : -1;
+	if (!(u > 0 && v > 0 && isfinite(hu) && isfinite(hv)))
+		return -1;
+	H[0] = hu + hv;
+	H[1] = H[2] = -hv;
+	H[3] = hv;
+	return 0;
 }
 
 static int
@@ -218,16 +240,17 @@ main(void)
 		    1e-8, "hess_lazy: a quadratic BFGS solves alone never asks for "
 		    "the curvature (%d calls, %d iterations)", hess_calls,
 		    r.iterations);
-		o.hess = rosen_hess;
+		o.hess = kink_hess;
+		z[0] = -3;
+		z[1] = 2;
 		hess_calls = 0;
-		rosen_c = 1e4;
-		grf_opt_minimize(2, z, lr, hr, rosen, NULL, &o, &r, &e);
-		OK(fabs(z[0] - 1) < 1e-6 && fabs(z[1] - 1) < 1e-6,
-		    "  a steep Rosenbrock valley (100 x): (1, 1) (%d iterations, "
-		    "%d curvatures: its full steps need no hand-over)",
-		    r.iterations, hess_calls);
-		rosen_c = 100;
-		/* the hand-over itself: t_grf_fit's identical slices */
+		grf_opt_minimize(2, z, lr, hr, kink, NULL, &o, &r, &e);
+		OK(hess_calls > 0 && fabs(z[0] - 1) < 1e-6 && fabs(z[1] - 1) < 1e-6,
+		    "  a valley whose steps BFGS keeps cutting: handed over to the "
+		    "curvature (%d calls), (1, 1) (%d iterations, %d evaluations, "
+		    "%s)", hess_calls, r.iterations, r.evaluations,
+		    grf_opt_status_name(r.status));
+		/* the hand-over's worth: t_grf_fit's identical slices */
 	}
 	return tap_done();
 }
