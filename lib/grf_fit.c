@@ -48,15 +48,19 @@
  * plateaus (a length-scale far below the spacing, where the gradient
  * vanishes) short of the optimum */
 #define OPT_MAXSTEP 1.0
-/* The Fisher polish stops when SLOW_ITERS iterations raised log L by
- * less than SLOW_GAIN in all (a profile point: PROF_SLOW): on a ridge
+/* nn-full's Fisher polish stops when SLOW_ITERS iterations raised log L
+ * by less than SLOW_GAIN in all (a profile point: PROF_SLOW): on a ridge
  * whose top lies at a bound or at infinity no gradient or relative
  * tolerance ends the crawl (nn-full on the Belgian block: +2e-4 an
  * iteration for 300 iterations, one Cholesky entry growing without
  * end; Matern profile points on the nugget's ridge), and a rise of
  * 1e-3 an iteration changes no ranking.  Not for the starts: a random
  * start crosses plateaus as slow before it climbs (nn-full on the
- * study's measurement: 23 log L units lost with it). */
+ * study's measurement: 23 log L units lost with it).  Not for nn's
+ * polish, which converges: its optimum is nn-full's first start, whose
+ * path hangs on its last digits (400 scattered points of the Belgian
+ * block: nn stopped 1.4e-3 short, and nn-full ended at 915.1 instead of
+ * 1231.5). */
 #define SLOW_ITERS 10
 #define SLOW_GAIN 0.01
 #define PROF_GTOL 1e-3       /* profile points need less */
@@ -1325,7 +1329,7 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 		grf_lik_set_keep(L[0], 1);
 		grf_lik_set_threads(L[0], o->threads);
 		if (maximize(&oc[0], n, x, r->lo, r->hi, POLISH_GTOL, OPT_FTOL,
-		    SLOW_GAIN, &pr, &pe) == RQ_OK) {
+		    o->kind == GRF_NN_FULL ? SLOW_GAIN : 0, &pr, &pe) == RQ_OK) {
 			r->evaluations += pr.evaluations;
 			say(o, "%s: Fisher scoring from start %d: log L %.10g after "
 			    "%d iterations (%s, gradient %.2g)", grf_kind_name(o->kind),
