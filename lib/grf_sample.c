@@ -24,6 +24,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include "grf_lk.h"
 #include "grf_stream.h"
 #include "rng.h"
 
@@ -175,6 +176,12 @@ struct grf_sampler {
 	double *bfac;         /* each cell's factor F (F F^T = C), sz x sz */
 	size_t *bfoff;        /* nblk: F's offset in bfac */
 	const char *offhow;   /* how the draw reaches the data */
+	/* lk: a 2-D kernel neither separable nor Markov along x (the
+	 * Euclidean Matern family) whose interpolant misses the goal: the
+	 * draw at the data is the lattice's kriging plus its exact residual
+	 * (grf_lk.h); the lattice is the grid's rows, unrefined */
+	grf_lk *lk;
+	char lkstr[128];      /* grf_lk_describe */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
 	size_t nyd;           /* the data's distinct rows */
 	size_t *drow;         /* n: datum's row */
@@ -944,6 +951,82 @@ distinct_y(const grf_sampler *s)
 static int markov_x(const grf_sampler *s);
 static int setup_bridge(grf_sampler *s, rq_err *e);
 
+/* The lk route (s->lk, grf_lk.h): the lattice is the grid's rows and
+ * every column within the weights' window of a datum; the torus twice
+ * the kernel's reach along x, doubled while the weights do not decay
+ * within a quarter of it.  Returns as lattice_off. */
+#define LK_REACH_MAX ((size_t)1 << 22)
+#define LK_TORUS_GROW 8   /* the torus grows up to 8-fold */
+static int
+lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
+{
+	size_t i, L, P, P0, W;
+	double *tx, *ty;
+	long lo = 0, hi = (long)s->g.nx - 1;
+	int rc;
+
+	s->rx = s->ry = 1;
+	s->interp[0] = s->interp[1] = 0;
+	s->bridge = 0;
+	if (lattice_set(s, msg, msglen))
+		return 1;
+	L = grf_lk_reach(&s->k, s->ldx, LK_REACH_MAX);
+	if (L == 0) {
+		snprintf(msg, msglen, "the data are off the grid lattice and the "
+		    "kernel's reach along x is beyond %zu lattice columns",
+		    LK_REACH_MAX);
+		return 1;
+	}
+	tx = malloc(s->n * sizeof *tx);
+	ty = malloc(s->n * sizeof *ty);
+	if (!tx || !ty) {
+		free(tx);
+		free(ty);
+		return oom(e);
+	}
+	for (i = 0; i < s->n; i++) {
+		tx[i] = (s->xd[2 * i] - s->g.x0) / s->ldx;
+		ty[i] = (s->xd[2 * i + 1] - s->g.y0) / s->ldy;
+	}
+	for (P0 = P = fft_size(2 * L + 2);; P = fft_size(2 * P)) {
+		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, s->g.ny, P, s->n,
+		    tx, ty, s->o.max_mem, e);
+		if (rc != 1 || P >= LK_TORUS_GROW * P0)
+			break;
+	}
+	if (rc == 1)
+		snprintf(msg, msglen, "the data are off the grid lattice and "
+		    "the residuals of their kriging from it stay correlated "
+		    "beyond %zu columns", P / 4);
+	else if (rc == 2) {
+		snprintf(msg, msglen, "the data are off the grid lattice and "
+		    "%.200s", e->msg);
+		rc = 1;
+	}
+	if (rc) {
+		free(tx);
+		free(ty);
+		return rc;
+	}
+	W = grf_lk_window(s->lk) + 1;   /* + 1: a position rounded up */
+	for (i = 0; i < s->n; i++) {
+		long c = (long)floor(tx[i]);
+		if (c - (long)W < lo)
+			lo = c - (long)W;
+		if (c + (long)W > hi)
+			hi = c + (long)W;
+	}
+	free(tx);
+	free(ty);
+	s->cnx = (size_t)(hi - lo + 1);
+	s->cny = s->g.ny;
+	s->ox = (size_t)-lo;
+	s->oy = 0;
+	s->offhow = "the lattice's kriging at the data plus its exact residual";
+	grf_lk_describe(s->lk, s->lkstr, sizeof s->lkstr);
+	return 0;
+}
+
 static int
 lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 {
@@ -970,7 +1053,14 @@ lattice_off(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 			s->rows = 1;
 			continue;
 		}
-		if ((r[d] = refine_off(s, d, &eb)) == 0) {
+		r[d] = refine_off(s, d, &eb);
+		/* a 2-D Euclidean Matern whose interpolant needs a finer
+		 * lattice than the grid's (r^2 times the nodes at least), or
+		 * meets the goal on none: the lattice's kriging */
+		if (r[d] != 1 && s->dim == 2 && !grf_kernel_separable(
+		    s->k.kind))
+			return lattice_lk(s, msg, msglen, e);
+		if (r[d] == 0) {
 			snprintf(msg, msglen, "the data's %s are off the grid "
 			    "lattice, and the circulant draw's interpolant "
 			    "along %s leaves an aliasing error of %.2g sigma2 "
@@ -2238,6 +2328,10 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		double ex = s->interp[0] ? axis_bound(s, 0, mx, s->cnx - 1) : 0;
 		double ey = s->interp[1] ? axis_bound(s, 1, my, s->cny - 1) : 0;
 		s->bound = ex + ey + s->err_rows * (1 + ex);
+		if (s->lk) {
+			s->bound = grf_lk_bound(s->lk);
+			s->mem += grf_lk_mem(s->lk);
+		}
 		setup_reach(s);
 		if (s->bound > GRF_COND_TOL)
 			return 2;
@@ -2494,15 +2588,17 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 		xf_apply(s, w, 1, seed, index);
 	else
 		fft_scale(s, w->C, 1);
-	if (s->off) {  /* the draw at the data, from its spectrum */
+	if (s->off && !s->lk) {  /* the draw at the data, from its spectrum */
 		off_data(s, w->C, w->G, w->zd);
 		if (s->bridge)
 			bridge_noise(s, w->zd, seed, index);
-		for (i = 0; i < n; i++)
-			w->zd[i] += sn * rng_normal_at(seed, index,
-			    GRF_NOISE_DATA + i);
 	}
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
+	if (s->lk)     /* the lattice's kriging and its residual */
+		grf_lk_draw(s->lk, w->R, s->my, s->ox, seed, index, w->zd,
+		    w->G);
+	for (i = 0; i < n && s->off; i++)
+		w->zd[i] += sn * rng_normal_at(seed, index, GRF_NOISE_DATA + i);
 	if (s->sep) {
 		/* the cross-track factor on the lattice rows: T = Sy R_lat^T,
 		 * cny x cnx column-major (R_lat: the cnx x cny head of the
@@ -2721,8 +2817,8 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 			    NOISE_BLOCK) * s->my * sizeof *w->T);
 		if (fft_f_is_T(s))
 			w->f = w->T;
-		if (s->off && (!(w->G = malloc(2 * (s->mx + 1) * sizeof
-		    *w->G)) || !(w->kb = malloc((s->g.nx + s->g.ny) * sizeof
+		if (s->off && (!(w->G = malloc((2 * (s->mx + 1) > s->n ? 2 *
+		    (s->mx + 1) : s->n) * sizeof *w->G)) || !(w->kb = malloc((s->g.nx + s->g.ny) * sizeof
 		    *w->kb))))
 			goto fail;
 	}
@@ -3051,6 +3147,7 @@ grf_sampler_free(grf_sampler *s)
 	free(s->Sy);
 	free(s->ky);
 	free(s->dnode);
+	grf_lk_free(s->lk);
 	free(s->tx);
 	free(s->ty);
 	free(s->drow);

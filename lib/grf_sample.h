@@ -103,7 +103,9 @@
  * GRF_NOISE_SPEC + 2 (kx P + p) (real part) and + 1 (imaginary), p <
  * the circle's length - cny, P the longest such; the x bridge's
  * residual at datum i off the lattice (a kernel Markov along x: ou, a
- * profile's matern12) GRF_NOISE_BRIDGE + i.  So an SE and an OU ensemble of one seed share
+ * profile's matern12) GRF_NOISE_BRIDGE + i; the kriging residual at
+ * datum i (grf_lk.h: a 2-D Euclidean Matern off the lattice)
+ * GRF_NOISE_LK + i.  So an SE and an OU ensemble of one seed share
  * their noise run by run, and a realization depends only on (seed,
  * index).
  */
@@ -126,6 +128,7 @@
 #define GRF_NOISE_ROWS ((uint64_t)5 << 48)           /* + row mx + ix */
 #define GRF_NOISE_SPEC ((uint64_t)6 << 48)           /* + 2 (kx P + p) */
 #define GRF_NOISE_BRIDGE ((uint64_t)7 << 48)         /* + data point */
+#define GRF_NOISE_LK ((uint64_t)8 << 48)             /* + data point */
 
 /* fft with data off the lattice: the bound on the error of the draw's
  * prior covariance at the data (|cov - k| / sigma2) and of the mean

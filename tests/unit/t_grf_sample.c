@@ -1031,6 +1031,16 @@ test_offlattice(void)
 		    1, 2 },
 		{ "2-D matern52, scattered and outside", GRF_M52, 0,
 		    GRF_METHOD_FFT, 4, 0 },
+		/* the Euclidean Matern family where the interpolant cannot
+		 * meet the goal: the lattice's kriging plus its residual */
+		{ "2-D matern32, scattered and outside", GRF_M32, 0,
+		    GRF_METHOD_FFT, 1, 2 },
+		{ "2-D matern12, scattered and outside", GRF_M12, 0,
+		    GRF_METHOD_FFT, 1, 2 },
+		{ "2-D matern32, the paper's rows in miniature", GRF_M32, 1,
+		    GRF_METHOD_FFT, 1, 2 },
+		{ "2-D matern12, three rows at each x", GRF_M12, 5,
+		    GRF_METHOD_FFT, 1, 2 },
 		{ "1-D matern52, off and outside", GRF_M52, 2, GRF_METHOD_FFT,
 		    1, 2 },
 		{ "1-D matern32, off and outside", GRF_M32, 2, GRF_METHOD_FFT,
@@ -1178,9 +1188,11 @@ test_xf(void)
 
 /* Where the interpolant cannot meet the goal: ou (spectral tail ~ h)
  * with fft asked for is refused naming the bound, auto takes stream;
- * 2-D matern32 under auto is dense on a small grid (the bound in the
- * reason) and refused on a large one; a --max-mem below the refined
- * lattice's need sends auto to dense. */
+ * 2-D matern32, whose interpolant misses the goal too, is fft by the
+ * lattice's kriging under auto, on a small grid and a large one; so is
+ * matern52 whose interpolant would need a refined lattice beyond
+ * --max-mem, and a --max-mem below the kriging's need sends auto to
+ * dense. */
 static void
 test_offlattice_refusals(void)
 {
@@ -1212,31 +1224,43 @@ test_offlattice_refusals(void)
 		grf_sampler_free(s);
 	grf_model_free(&m);
 
+	/* 2-D matern32: the interpolant misses the goal; the lattice's
+	 * kriging plus its residual takes it, on a small grid and on one
+	 * beyond the dense method's limit (8000 nodes) */
 	model_off2(&m, GRF_M32, &g, 0);
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
-	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
-	    strstr(grf_sampler_reason(s), "aliasing error"), "2-D matern32 "
-	    "off the lattice, auto: dense (%s)", rc ? e.msg :
-	    grf_sampler_reason(s));
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_FFT &&
+	    strstr(grf_sampler_reason(s), "kriging at the data"), "2-D "
+	    "matern32 off the lattice, auto: fft by the lattice's kriging (%s)",
+	    rc ? e.msg : grf_sampler_reason(s));
 	if (rc == RQ_OK)
 		grf_sampler_free(s);
 	g.nx = 200;
 	g.ny = 40;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
-	OK(rc == RQ_EARG && strstr(e.msg, "aliasing error") &&
-	    strstr(e.msg, "dense method's limit"), "... on 8000 nodes "
-	    "refused with both reasons (%s)", rc ? e.msg : "accepted");
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_FFT, "... and "
+	    "on 8000 nodes (%s)", rc ? e.msg : grf_sampler_reason(s));
 	if (rc == RQ_OK)
 		grf_sampler_free(s);
 	grf_model_free(&m);
 
+	/* matern52: its interpolant would need the lattice refined (there
+	 * 10 x 14 times the nodes, more than 64 MiB); the lattice's kriging
+	 * fits within it */
 	model_off2(&m, GRF_M52, &g, 0);
 	o.max_mem = 64 << 20;
 	rc = grf_sampler_new(&s, &m, &g, &o, &e);
+	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_FFT &&
+	    strstr(grf_sampler_reason(s), "kriging at the data"), "2-D "
+	    "matern52 off the lattice, auto, --max-mem 64M: fft by the "
+	    "lattice's kriging (%s)", rc ? e.msg : grf_sampler_reason(s));
+	if (rc == RQ_OK)
+		grf_sampler_free(s);
+	o.max_mem = 1 << 16;
+	rc = grf_sampler_new(&s, &m, &g, &o, &e);
 	OK(rc == RQ_OK && grf_sampler_method(s) == GRF_METHOD_DENSE &&
-	    strstr(grf_sampler_reason(s), "more than --max-mem"), "2-D "
-	    "matern52 off the lattice, auto, --max-mem 64M: dense (%s)", rc ?
-	    e.msg : grf_sampler_reason(s));
+	    strstr(grf_sampler_reason(s), "more than --max-mem"), "... "
+	    "--max-mem 64K: dense (%s)", rc ? e.msg : grf_sampler_reason(s));
 	if (rc == RQ_OK)
 		grf_sampler_free(s);
 	grf_model_free(&m);

@@ -1,0 +1,93 @@
+/*
+ * grf_lk.h — grf-sample's fft with data off the lattice for a 2-D
+ * kernel that is neither separable nor Markov along x (matern12,
+ * matern32, matern52, matern: the Euclidean Matern family), where the
+ * circulant draw's interpolant cannot meet the error goal (its spectral
+ * tail falls too slowly).  The prior draw at a datum is made jointly
+ * with the lattice draw f_L, exactly:
+ *
+ *     f_d = w_d^T f_L + r_d,
+ *
+ * w_d the kriging weights of the datum from the lattice (the grid's
+ * rows, every column along x: R&W eq. 2.19 with K_LL as the matrix), and
+ * r = (r_d) the kriging residuals, a Gaussian vector independent of f_L
+ * with covariance R = K_DD - W^T K_LL W, drawn from its eigenpairs.  The
+ * joint covariance of (f_L, f_D) is then the kernel's (Journel and
+ * Huijbregts 1978: conditioning by kriging, turned around), whatever the
+ * data's positions, and conditioning is by kriging the residual as on
+ * the lattice.
+ *
+ * How the weights are computed.  Along x the lattice is taken as
+ * infinite and periodised on a torus of P columns, P at least twice the
+ * kernel's reach (where it falls below LK_IMAGE_TOL sigma2), so that the
+ * torus's covariance is the kernel's but for those images; there K_LL is
+ * block-diagonal in the x frequency p, each block T_p the ny x ny
+ * covariance of the rows at that frequency (real symmetric: the kernel is
+ * even in x), factored once by its eigenpairs.  A datum's weights are
+ * w = (T_p + delta I)^-1 c_p per frequency, c its covariance with the
+ * lattice (Tikhonov delta = LK_REG times the largest eigenvalue: rows
+ * that carry the same information, as an unidentified lateral
+ * length-scale makes them, stay solvable), then back along x; they decay
+ * away from the datum, and each datum keeps the columns whose outside
+ * holds less than LK_TAIL of their l1 mass.  Data sharing the position
+ * within a cell and the y (to 2^-36 of a cell) share weights.  The
+ * residual covariance is computed with the kept weights (so that the
+ * draw's variance at the data is exact), between the data within S_R
+ * columns of each other, S_R where it has fallen below LK_RTOL on a
+ * probe of the classes.
+ *
+ * The error left (grf_lk_bound, / sigma2): the cross covariance of the
+ * draw at the data with the lattice differs from the kernel by at most
+ * twice the weights' mass outside their window, delta times the largest
+ * weight (the regularisation), LK_RTOL (residual covariances dropped),
+ * the residual's clipped negative eigenvalues, the torus's images and
+ * the quantisation of the classes' positions.
+ *
+ * Cost, for n data in c classes, ny rows, torus P, window 2W + 1
+ * columns: set-up O(P ny^3) (the blocks' eigenpairs) + O(c P ny^2) (the
+ * weights) + O(n s W ny) (the residual covariance, s the data within S_R
+ * columns of a datum) + O(n^3) (its eigenpairs); memory O(P ny^2) during
+ * set-up, then O(c W ny + n^2); per realization O(n W ny + n^2).
+ */
+#ifndef RQ_GRF_LK_H
+#define RQ_GRF_LK_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "err.h"
+#include "grf_kernel.h"
+
+typedef struct grf_lk grf_lk;
+
+/* The columns P/2 the torus needs on each side: the kernel's reach
+ * along x at lattice step hx (k(L hx, 0) <= LK_IMAGE_TOL sigma2), or 0
+ * when it is beyond `lmax` columns. */
+size_t grf_lk_reach(const grf_kernel *k, double hx, size_t lmax);
+
+/* Plans the draw at n data at tx, ty (lattice cells from the grid's
+ * first node, x and y; any value) from a lattice of ny rows at spacing
+ * hx, hy and columns along x (torus P, even, at least 2 grf_lk_reach).
+ * Returns RQ_OK, 1 when the residuals' covariance does not decay within
+ * P/4 columns (a larger torus may do), 2 when the plan would need more
+ * than max_mem bytes (> 0; why in e), or an error. */
+int grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
+    size_t ny, size_t P, size_t n, const double *tx, const double *ty,
+    double max_mem, rq_err *e);
+void grf_lk_free(grf_lk *lk);
+
+/* The widest window's half-width W (columns): datum d reads columns
+ * floor(tx_d) - W .. floor(tx_d) + W of the lattice. */
+size_t grf_lk_window(const grf_lk *lk);
+double grf_lk_bound(const grf_lk *lk);
+double grf_lk_mem(const grf_lk *lk);
+/* "classes C, torus P, window up to 2W+1, residual reach S" */
+void grf_lk_describe(const grf_lk *lk, char *buf, size_t len);
+
+/* zd[d] = w_d^T f_L + r_d for realization (seed, index): f_L in A, node
+ * (column c, row j) at A[(c0 + c) ld + j] for grid-relative column c;
+ * r from the normals GRF_NOISE_LK + d (grf_sample.h); z: n doubles. */
+void grf_lk_draw(const grf_lk *lk, const double *A, size_t ld, size_t c0,
+    uint64_t seed, uint64_t index, double *zd, double *z);
+
+#endif
