@@ -498,11 +498,6 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	 * clipped eigenvalues */
 	lk->bound = delta * wmax + 2 * LK_IMAGE_TOL * (1 + l1) + LK_RTOL +
 	    neg + quant;
-	if (getenv("RQ_LK_DEBUG"))
-		fprintf(stderr, "lk: P %zu nc %zu SR %zu delta*wmax %.3g "
-		    "image %.3g neg %.3g quant %.3g l1 %.3g\n", P, lk->nc,
-		    lk->SR, delta * wmax, 2 * LK_IMAGE_TOL * (1 + l1), neg,
-		    quant, l1);
 	*out = lk;
 	return RQ_OK;
 oom:

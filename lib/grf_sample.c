@@ -3038,6 +3038,12 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 			    kname, s->mx, s->my, s->lam_min, s->clipped,
 			    s->mem_bound ? "; the padding was limited by "
 			    "--max-mem" : "");
+		else if (rc == RQ_OK && s->lk)
+			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
+			    "data off the lattice (%s: %s, error bound %.2g "
+			    "sigma2), circulant embedding %zu x %zu%s", s->offhow,
+			    s->lkstr, s->bound, s->mx, s->my, s->clipped > 0 ?
+			    ", clipped" : "");
 		else if (rc == RQ_OK && s->off)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
 			    "data off the lattice (%s, error bound %.2g sigma2), "
@@ -3076,8 +3082,12 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		s->method = GRF_METHOD_FFT;
 		rc = setup_fft(s, di, dj, e);
 		if (rc == RQ_OK) {
-			char on[160] = "";
-			if (s->off)
+			char on[256] = "";
+			if (s->lk)
+				snprintf(on, sizeof on, " with the data off the "
+				    "lattice (%s: %s, error bound %.2g sigma2)",
+				    s->offhow, s->lkstr, s->bound);
+			else if (s->off)
 				snprintf(on, sizeof on, " with the data off the "
 				    "lattice (%s, error bound %.2g sigma2; lattice "
 				    "refined %s)", s->offhow, s->bound, s->rstr);

@@ -119,6 +119,19 @@ $S -m scatou.grf $H --method fft -n 3 -s 6 -o o3.rgrd
 for i in 0 1 2; do $S -m scatou.grf $H --method fft -n 1 --index $i -s 6 >> o1.rgrd; done
 check "... -n 3 = --index 0..2, byte for byte" cmp -s o3.rgrd o1.rgrd
 check "ou off the lattice: auto is stream" sh -c "$S -v -m scatou.grf $H -o /dev/null 2>&1 | grep -q 'method stream'"
+# a 2-D Euclidean Matern off the lattice: the interpolant's spectral
+# tail falls too slowly, the lattice's kriging plus its exact residual
+# takes it (counters from 8 * 2^48)
+sed -e 's/kernel = se/kernel = matern32/' scat.grf > scatm.grf
+check "matern32 off the lattice: auto is fft by the lattice's kriging, with its bound" sh -c "$S -v -m scatm.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary matern32 kernel with the data off the lattice (the lattice.s kriging at the data plus its exact residual, error bound'"
+$S -m scatm.grf $H --mean | $R -f xyz | grep -v '^#' > mmf.csv
+$S -m scatm.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > mmd.csv
+check "... its --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, mmf.csv mmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+$S -m scatm.grf $H -n 4 -s 6 -o mm4.rgrd
+: > mm1.rgrd
+for i in 0 1 2 3; do $S -m scatm.grf $H -n 1 --index $i -s 6 >> mm1.rgrd; done
+$S -m scatm.grf $H -n 4 -s 6 -j 2 -o mmj.rgrd
+check "... -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s mm4.rgrd mm1.rgrd && cmp -s mm4.rgrd mmj.rgrd"
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
 
