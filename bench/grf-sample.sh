@@ -18,8 +18,9 @@
 # 5 cm (fft se, stream ou), under a 35 m x 3.2 m road at 2 cm x 5 cm,
 # and under 32 M nodes at 1 cm x 2 cm (stream ou); 400 scattered points
 # under 20 m x 3 m at 5 cm (--mean, --std, one draw; scikit-learn's
-# predict and the R peers beside it); --std with 2412 data on the
-# lattice of the mile.  CPU seconds are user + system
+# predict and the R peers beside it); the same for matern32 and matern12
+# (fft by the lattice's kriging), with scikit-learn's and RandomFields'
+# Matern beside it; --std with 2412 data on the lattice of the mile.  CPU seconds are user + system
 # from rusage (/usr/bin/time): the machine may be shared.
 # Then (part nonsep) unconditional fft, whole process, for every
 # stationary kernel on the mile and on a 35 m road: CPU points/s and
@@ -193,6 +194,19 @@ one "35x3.2 m 2x5 cm, paper, --mean --std" -m pse.grf -R 0/35/0/3.2 -I 0.02/0.05
 one "400 scattered 20x3 m 5 cm, --mean" -m sse.grf -R 0/20/0/3 -I 0.05 --mean -o road.rgrd
 one "400 scattered 20x3 m 5 cm, --std" -m sse.grf -R 0/20/0/3 -I 0.05 --std -o road.rgrd
 one "400 scattered 20x3 m 5 cm, 1 draw" -m sse.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
+# the 2-D Euclidean Matern family off the lattice: the lattice's kriging
+# plus its exact residual (the interpolant cannot meet the goal)
+model matern32 paper.csv > pm32.grf
+model matern12 paper.csv > pm12.grf
+model matern32 scat.csv > sm32.grf
+model matern12 scat.csv > sm12.grf
+one "35x3.2 m 2x5 cm, paper, fft matern32" -m pm32.grf -R 0/35/0/3.2 -I 0.02/0.05 -o road.rgrd
+one "35x3.2 m 2x5 cm, paper, fft matern12" -m pm12.grf -R 0/35/0/3.2 -I 0.02/0.05 -o road.rgrd
+one "mile 2x5 cm, paper layout, fft matern32" -m pm32.grf -R 0/1609.344/0/4 -I 0.02/0.05 -o road.rgrd
+one "400 scattered, matern32, --mean" -m sm32.grf -R 0/20/0/3 -I 0.05 --mean -o road.rgrd
+one "400 scattered, matern32, --std" -m sm32.grf -R 0/20/0/3 -I 0.05 --std -o road.rgrd
+one "400 scattered, matern32, 1 draw" -m sm32.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
+one "400 scattered, matern12, 1 draw" -m sm12.grf -R 0/20/0/3 -I 0.05 -n 1 -o road.rgrd
 # many data on the lattice over a long road: three lines every 2 m along
 # the mile (2412 data); the full O(N n^2) --std sum would be ~6000 s
 awk 'BEGIN { print "x,y,z"; for (k = 0; k < 804; k++) { x = 1 + 2 * k
@@ -206,3 +220,8 @@ if [ $have_sk = 1 ]; then
 fi
 [ $have_rf = 0 ] || peer "RandomFields conditional" 24461 Rscript "$top/bench/peer_r_sample.R" rf 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG
 [ $have_gs = 0 ] || peer "gstat krigeSimCE cond." 24461 Rscript "$top/bench/peer_r_sample.R" gstat 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG
+echo "peers with matern32 on the same points (the kernel of sm32.grf)"
+if [ $have_sk = 1 ]; then
+	peer "sklearn predict mean+std" 24461 env PEER_KERNEL=matern32 $PY "$top/bench/peer_sklearn_sample.py" 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG predict
+fi
+[ $have_rf = 0 ] || peer "RandomFields conditional" 24461 env PEER_KERNEL=matern32 Rscript "$top/bench/peer_r_sample.R" rf 401 61 0.05 0.05 $S2 $LX $LY scat.csv $NUG

@@ -2,7 +2,10 @@
 # and conditional with data) and gstat::krigeSimCE (conditional circulant
 # embedding) for the SE field on a road grid.
 #   Rscript peer_r_sample.R rf|gstat NX NY DX DY SIGMA2 ELLX ELLY [DATA.csv NUGGET]
-# Prints `seconds WALL CPU` or `failed REASON`.
+# Prints `seconds WALL CPU` or `failed REASON`.  PEER_KERNEL=matern12|
+# matern32|matern52 in the environment takes RMmatern (nu 0.5, 1.5, 2.5:
+# RandomFields' Matern parametrisation, with sqrt(2 nu), as roaduq's)
+# with Aniso = diag(1/ell) instead of RMgauss (RandomFields only).
 a <- commandArgs(trailingOnly = TRUE)
 what <- a[1]
 nx <- as.integer(a[2]); ny <- as.integer(a[3])
@@ -20,8 +23,10 @@ res <- tryCatch({
     RFoptions(spConform = FALSE, cPrintlevel = 0, seed = 1)
     # RMgauss is exp(-r^2): Aniso = diag(1/(sqrt(2) ell)) gives the
     # roaduq SE exp(-(dx/ellx)^2/2 - (dy/elly)^2/2)
-    m <- RMgauss(var = s2, scale = 1,
-                 Aniso = diag(c(1 / (sqrt(2) * lx), 1 / (sqrt(2) * ly))))
+    nu <- c(matern12 = 0.5, matern32 = 1.5, matern52 = 2.5)[Sys.getenv("PEER_KERNEL", "se")]
+    m <- if (is.na(nu)) RMgauss(var = s2, scale = 1,
+                 Aniso = diag(c(1 / (sqrt(2) * lx), 1 / (sqrt(2) * ly)))) else
+         RMmatern(nu = nu, var = s2, scale = 1, Aniso = diag(c(1 / lx, 1 / ly)))
     if (cond) m <- m + RMnugget(var = nug)
     t <- system.time(if (cond) {
       z <- RFsimulate(m, x = x, y = y, grid = TRUE, data = d)

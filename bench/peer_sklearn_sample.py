@@ -10,20 +10,28 @@ posterior (fit with optimizer=None, then sample_y).  Prints
 `seconds WALL CPU` or `failed REASON` (sample_y forms the dense N x N
 covariance and factors it: 8 N^2 bytes).  With `predict`, the posterior
 mean and standard deviation instead (predict(return_std=True): O(N n)
-memory, the data anywhere)."""
+memory, the data anywhere).  PEER_KERNEL=matern12|matern32|matern52 in
+the environment takes sklearn's Matern (nu 0.5, 1.5, 2.5; R&W eq. 4.14,
+as roaduq's) instead of the RBF."""
+import os
 import sys
 import time
 
 import numpy as np
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern
 
 nx, ny = int(sys.argv[1]), int(sys.argv[2])
 dx, dy = float(sys.argv[3]), float(sys.argv[4])
 s2, lx, ly = float(sys.argv[5]), float(sys.argv[6]), float(sys.argv[7])
 xs, ys = dx * np.arange(nx), dy * np.arange(ny)
 G = np.array(np.meshgrid(xs, ys, indexing='ij')).reshape(2, -1).T
-k = ConstantKernel(s2, 'fixed') * RBF([lx, ly], 'fixed')
+NU = {'matern12': 0.5, 'matern32': 1.5, 'matern52': 2.5}
+kern = os.environ.get('PEER_KERNEL', 'se')
+if kern in NU:
+    k = ConstantKernel(s2, 'fixed') * Matern([lx, ly], 'fixed', nu=NU[kern])
+else:
+    k = ConstantKernel(s2, 'fixed') * RBF([lx, ly], 'fixed')
 t0, c0 = time.time(), time.process_time()
 try:
     if len(sys.argv) > 8:

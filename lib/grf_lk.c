@@ -217,6 +217,7 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
     double *V, double *wmax, double *l1max, size_t *sr)
 {
 	size_t ny = lk->ny, P = lk->P, h = P / 2 + 1, nb, c0, c, j, p, i, m;
+	size_t Lx = grf_lk_reach(k, hx, P / 2) + 1;
 	fftw_complex *S = fftw_malloc(LK_BLOCK * ny * h * sizeof *S);
 	fftw_complex *hs = fftw_malloc(h * sizeof *hs);
 	double *wt = fftw_malloc(P * sizeof *wt);
@@ -239,11 +240,15 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 		for (c = 0; c < nb; c++)
 			for (j = 0; j < ny; j++) {
 				double u = lk->cu[c0 + c], yq = lk->cy[c0 + c];
+				double dy = (yq - (double)j) * hy;
+				/* beyond the reach (the kernel decreases in each
+				 * |lag|) the entries are below LK_IMAGE_TOL: 0 */
+				int row = fabs(kv(k, 0, dy)) > LK_IMAGE_TOL;
 				for (i = 0; i < P; i++) {
 					double im = i <= P / 2 ? (double)i :
 					    (double)i - (double)P;
-					wt[i] = kv(k, (u - im) * hx, (yq -
-					    (double)j) * hy);
+					wt[i] = row && fabs(u - im) <= (double)Lx ?
+					    kv(k, (u - im) * hx, dy) : 0;
 				}
 				fftw_execute_dft_r2c(fw, wt, S + (c * ny + j) *
 				    h);
@@ -493,10 +498,11 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	    k->inv_ell[1]) * sqrt(2 * (k->nu > 0 ? k->nu : 2.5) + 1);
 	/* the cross covariance with the lattice: K w - c = -delta w, plus
 	 * the torus's images (its kernel is the kernel's but for the
-	 * images beyond P/2, each side: on the weights' sum and on the
-	 * datum); the data's own covariance: R's dropped entries and its
-	 * clipped eigenvalues */
-	lk->bound = delta * wmax + 2 * LK_IMAGE_TOL * (1 + l1) + LK_RTOL +
+	 * images beyond P/2, each side, and the datum's covariances beyond
+	 * the reach taken as 0: on the weights' sum and on the datum); the
+	 * data's own covariance: R's dropped entries and its clipped
+	 * eigenvalues */
+	lk->bound = delta * wmax + 4 * LK_IMAGE_TOL * (1 + l1) + LK_RTOL +
 	    neg + quant;
 	*out = lk;
 	return RQ_OK;
@@ -511,21 +517,28 @@ oom:
 }
 
 void
-grf_lk_draw(const grf_lk *lk, const double *A, size_t ld, size_t c0,
-    uint64_t seed, uint64_t index, double *zd, double *z)
+grf_lk_draw(const grf_lk *lk, const double *A, size_t sx, size_t sy,
+    size_t c0, uint64_t seed, uint64_t index, double *zd, double *z)
 {
 	size_t d, i, j, ny = lk->ny, n = lk->n, P = lk->P;
 
 	for (d = 0; d < n; d++) {
 		const double *w = lk->w + lk->cls[d] * P * ny;
 		const double *base = A + (size_t)((long)c0 + lk->col[d] -
-		    (long)(P / 2 - 1)) * ld;
+		    (long)(P / 2 - 1)) * sx;
 		double acc = 0;
-		for (i = 0; i < P; i++) {
-			const double *wr = w + i * ny, *ar = base + i * ld;
-			for (j = 0; j < ny; j++)
-				acc += wr[j] * ar[j];
-		}
+		if (sy == 1)
+			for (i = 0; i < P; i++) {
+				const double *wr = w + i * ny, *ar = base + i * sx;
+				for (j = 0; j < ny; j++)
+					acc += wr[j] * ar[j];
+			}
+		else   /* rows apart: the weights row by row */
+			for (j = 0; j < ny; j++) {
+				const double *ar = base + j * sy;
+				for (i = 0; i < P; i++)
+					acc += w[i * ny + j] * ar[i * sx];
+			}
 		zd[d] = acc;
 	}
 	if (n == 0)

@@ -85,9 +85,9 @@ double grf_lk_mem(const grf_lk *lk);
 void grf_lk_describe(const grf_lk *lk, char *buf, size_t len);
 
 /* zd[d] = w_d^T f_L + r_d for realization (seed, index): f_L in A, node
- * (column c, row j) at A[(c0 + c) ld + j] for grid-relative column c;
+ * (column c, row j) at A[(c0 + c) sx + j sy] for grid-relative column c;
  * r from the normals GRF_NOISE_LK + d (grf_sample.h); z: n doubles. */
-void grf_lk_draw(const grf_lk *lk, const double *A, size_t ld, size_t c0,
-    uint64_t seed, uint64_t index, double *zd, double *z);
+void grf_lk_draw(const grf_lk *lk, const double *A, size_t sx, size_t sy,
+    size_t c0, uint64_t seed, uint64_t index, double *zd, double *z);
 
 #endif

@@ -963,7 +963,7 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	size_t i, L, P, P0, W;
 	double *tx, *ty;
 	long lo = 0, hi = (long)s->g.nx - 1;
-	int rc;
+	int rc = 0;
 
 	s->rx = s->ry = 1;
 	s->interp[0] = s->interp[1] = 0;
@@ -988,7 +988,9 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 		tx[i] = (s->xd[2 * i] - s->g.x0) / s->ldx;
 		ty[i] = (s->xd[2 * i + 1] - s->g.y0) / s->ldy;
 	}
-	for (P0 = P = fft_size(2 * L + 2);; P = fft_size(2 * P)) {
+	/* --mean and --std alone draw nothing: the lattice is the grid's */
+	for (P0 = P = fft_size(2 * L + 2); s->o.draws;
+	    P = fft_size(2 * P)) {
 		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, s->g.ny, P, s->n,
 		    tx, ty, s->o.max_mem, e);
 		if (rc != 1 || P >= LK_TORUS_GROW * P0)
@@ -1008,7 +1010,7 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 		free(ty);
 		return rc;
 	}
-	W = grf_lk_window(s->lk) + 1;   /* + 1: a position rounded up */
+	W = s->lk ? grf_lk_window(s->lk) + 1 : 0;  /* + 1: rounded up */
 	for (i = 0; i < s->n; i++) {
 		long c = (long)floor(tx[i]);
 		if (c - (long)W < lo)
@@ -1023,7 +1025,10 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	s->ox = (size_t)-lo;
 	s->oy = 0;
 	s->offhow = "the lattice's kriging at the data plus its exact residual";
-	grf_lk_describe(s->lk, s->lkstr, sizeof s->lkstr);
+	if (s->lk)
+		grf_lk_describe(s->lk, s->lkstr, sizeof s->lkstr);
+	else
+		snprintf(s->lkstr, sizeof s->lkstr, "not planned: no draws");
 	return 0;
 }
 
@@ -2097,7 +2102,7 @@ setup_xf(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		snprintf(s->estr, sizeof s->estr, "%zu x %zu..%zu (a cross-track "
 		    "circle per x frequency, mean %.0f)", mx, s->ymin, s->ymax,
 		    s->ymean);
-	if (s->n) {
+	if (s->n && !s->off) {
 		s->dnode = malloc(s->n * sizeof *s->dnode);
 		if (!s->dnode)
 			return oom(e);
@@ -2245,9 +2250,20 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 
 	s->sep = s->rows || (grf_kernel_separable(s->k.kind) && s->dim == 2 &&
 	    s->cny > 1 && s->cny <= FFT_SEP_MAX_NY);
-	s->xf = !s->sep && s->dim == 2 && !s->off && s->cny > 1;
-	if (s->xf)
-		return setup_xf(s, di, dj, e);
+	/* the lattice's kriging reads the lattice draw itself: the circles
+	 * per x frequency serve it as they serve data on the lattice */
+	s->xf = !s->sep && s->dim == 2 && (!s->off || s->lk) && s->cny > 1;
+	if (s->xf) {
+		rc = setup_xf(s, di, dj, e);
+		if (rc == RQ_OK && s->lk) {
+			s->bound = grf_lk_bound(s->lk);
+			s->mem += grf_lk_mem(s->lk);
+			setup_reach(s);
+			if (s->bound > GRF_COND_TOL)
+				return 2;
+		}
+		return rc;
+	}
 	/* an interpolated axis needs the reach even beyond the lattice */
 	Lx = kernel_reach(s, 0, s->interp[0] ? REACH_MAX : s->cnx);
 	Ly = s->dim == 2 ? kernel_reach(s, 1, s->interp[1] ? REACH_MAX :
@@ -2595,8 +2611,8 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	}
 	fftw_execute_dft_c2r(s->bwd, w->C, w->R);
 	if (s->lk)     /* the lattice's kriging and its residual */
-		grf_lk_draw(s->lk, w->R, s->my, s->ox, seed, index, w->zd,
-		    w->G);
+		grf_lk_draw(s->lk, w->R, s->xf ? 1 : s->my, s->xf ? s->ldr : 1,
+		    s->ox, seed, index, w->zd, w->G);
 	for (i = 0; i < n && s->off; i++)
 		w->zd[i] += sn * rng_normal_at(seed, index, GRF_NOISE_DATA + i);
 	if (s->sep) {
@@ -3041,8 +3057,8 @@ grf_sampler_new(grf_sampler **out, const grf_model *m, const grf_grid *g,
 		else if (rc == RQ_OK && s->lk)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "
 			    "data off the lattice (%s: %s, error bound %.2g "
-			    "sigma2), circulant embedding %zu x %zu%s", s->offhow,
-			    s->lkstr, s->bound, s->mx, s->my, s->clipped > 0 ?
+			    "sigma2), circulant embedding %s%s", s->offhow,
+			    s->lkstr, s->bound, s->estr, s->clipped > 0 ?
 			    ", clipped" : "");
 		else if (rc == RQ_OK && s->off)
 			snprintf(s->reason, sizeof s->reason, "fft (asked for): "

@@ -123,7 +123,7 @@ check "ou off the lattice: auto is stream" sh -c "$S -v -m scatou.grf $H -o /dev
 # tail falls too slowly, the lattice's kriging plus its exact residual
 # takes it (counters from 8 * 2^48)
 sed -e 's/kernel = se/kernel = matern32/' scat.grf > scatm.grf
-check "matern32 off the lattice: auto is fft by the lattice's kriging, with its bound" sh -c "$S -v -m scatm.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary matern32 kernel with the data off the lattice (the lattice.s kriging at the data plus its exact residual, error bound'"
+check "matern32 off the lattice: auto is fft by the lattice's kriging, with its bound" sh -c "$S -v -m scatm.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary matern32 kernel with the data off the lattice (the lattice.s kriging at the data plus its exact residual: [0-9]* position classes, .* error bound'"
 $S -m scatm.grf $H --mean | $R -f xyz | grep -v '^#' > mmf.csv
 $S -m scatm.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > mmd.csv
 check "... its --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, mmf.csv mmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"

@@ -1019,10 +1019,9 @@ test_offlattice(void)
 {
 	/* ell: the model's length-scales times this; mc: 2 the 1e4-draw
 	 * check and the determinism, 1 the determinism alone, 0 neither
-	 * (fft's interpolant meets the 1e-10 goal for matern52 at ~100
-	 * lattice cells per length-scale, with the circle at least twice
-	 * its 20-length-scale reach: a 16 M-node 2-D embedding whatever
-	 * the grid; 1-D matern32 takes a 300-fold refinement) */
+	 * (1-D matern32 takes a 300-fold refinement of the interpolant;
+	 * 2-D matern52, whose interpolant would need the lattice refined,
+	 * and the rough 2-D kernels take the lattice's kriging) */
 	static const struct { const char *what; grf_kind kind; int layout;
 		grf_method meth; double ell; int mc; } c[] = {
 		{ "2-D se, the paper's rows in miniature", GRF_SE, 1,
@@ -1030,7 +1029,7 @@ test_offlattice(void)
 		{ "2-D se, scattered and outside", GRF_SE, 0, GRF_METHOD_FFT,
 		    1, 2 },
 		{ "2-D matern52, scattered and outside", GRF_M52, 0,
-		    GRF_METHOD_FFT, 4, 0 },
+		    GRF_METHOD_FFT, 4, 2 },
 		/* the Euclidean Matern family where the interpolant cannot
 		 * meet the goal: the lattice's kriging plus its residual */
 		{ "2-D matern32, scattered and outside", GRF_M32, 0,
