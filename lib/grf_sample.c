@@ -179,7 +179,8 @@ struct grf_sampler {
 	/* lk: a 2-D kernel neither separable nor Markov along x (the
 	 * Euclidean Matern family) whose interpolant misses the goal: the
 	 * draw at the data is the lattice's kriging plus its exact residual
-	 * (grf_lk.h); the lattice is the grid's rows, unrefined */
+	 * (grf_lk.h); the lattice is unrefined, the grid's rows and the
+	 * data's (lattice_lk) */
 	grf_lk *lk;
 	char lkstr[128];      /* grf_lk_describe */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
@@ -951,18 +952,21 @@ distinct_y(const grf_sampler *s)
 static int markov_x(const grf_sampler *s);
 static int setup_bridge(grf_sampler *s, rq_err *e);
 
-/* The lk route (s->lk, grf_lk.h): the lattice is the grid's rows and
- * every column within the weights' window of a datum; the torus twice
- * the kernel's reach along x, doubled while the weights do not decay
- * within a quarter of it.  Returns as lattice_off. */
+/* The lk route (s->lk, grf_lk.h): the lattice is the grid's rows (and
+ * the data's, LK_YPAD beyond them) and every column within half a torus
+ * of a datum; the torus twice the kernel's reach along x, doubled (up
+ * to LK_TORUS_GROW-fold) while the residuals stay correlated beyond a
+ * quarter of it.  With no draws (--mean, --std) nothing is planned.
+ * Returns as lattice_off. */
 #define LK_REACH_MAX ((size_t)1 << 22)
 #define LK_TORUS_GROW 8   /* the torus grows up to 8-fold */
+#define LK_YPAD 2         /* rows beyond the data across the road */
 static int
 lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 {
 	size_t i, L, P, P0, W;
 	double *tx, *ty;
-	long lo = 0, hi = (long)s->g.nx - 1;
+	long lo = 0, hi = (long)s->g.nx - 1, ylo = 0, yhi = (long)s->g.ny - 1;
 	int rc = 0;
 
 	s->rx = s->ry = 1;
@@ -984,15 +988,30 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 		free(ty);
 		return oom(e);
 	}
+	/* the rows: the grid's, and LK_YPAD beyond the data across the road
+	 * (a datum between rows is interpolated, its residual short-ranged;
+	 * beyond the last row it is extrapolated, its residual correlated
+	 * over many columns) when that stays within FFT_SEP_MAX_NY rows */
+	for (i = 0; i < s->n; i++) {
+		double t = (s->xd[2 * i + 1] - s->g.y0) / s->ldy;
+		if (floor(t) - LK_YPAD < (double)ylo)
+			ylo = (long)floor(t) - LK_YPAD;
+		if (ceil(t) + LK_YPAD > (double)yhi)
+			yhi = (long)ceil(t) + LK_YPAD;
+	}
+	if (yhi - ylo + 1 > FFT_SEP_MAX_NY) {
+		ylo = 0;
+		yhi = (long)s->g.ny - 1;
+	}
 	for (i = 0; i < s->n; i++) {
 		tx[i] = (s->xd[2 * i] - s->g.x0) / s->ldx;
-		ty[i] = (s->xd[2 * i + 1] - s->g.y0) / s->ldy;
+		ty[i] = (s->xd[2 * i + 1] - s->g.y0) / s->ldy - (double)ylo;
 	}
 	/* --mean and --std alone draw nothing: the lattice is the grid's */
 	for (P0 = P = fft_size(2 * L + 2); s->o.draws;
 	    P = fft_size(2 * P)) {
-		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, s->g.ny, P, s->n,
-		    tx, ty, s->o.max_mem, e);
+		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, (size_t)(yhi -
+		    ylo + 1), P, s->n, tx, ty, s->o.max_mem, e);
 		if (rc != 1 || P >= LK_TORUS_GROW * P0)
 			break;
 	}
@@ -1021,14 +1040,14 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	free(tx);
 	free(ty);
 	s->cnx = (size_t)(hi - lo + 1);
-	s->cny = s->g.ny;
+	s->cny = (size_t)(yhi - ylo + 1);
 	s->ox = (size_t)-lo;
-	s->oy = 0;
+	s->oy = (size_t)-ylo;
 	s->offhow = "the lattice's kriging at the data plus its exact residual";
 	if (s->lk)
 		grf_lk_describe(s->lk, s->lkstr, sizeof s->lkstr);
 	else
-		snprintf(s->lkstr, sizeof s->lkstr, "not planned: no draws");
+		s->offhow = "no draws: the kriging sums alone";
 	return 0;
 }
 
