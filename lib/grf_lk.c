@@ -217,7 +217,7 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
     double *V, double *wmax, double *l1max, size_t *sr)
 {
 	size_t ny = lk->ny, P = lk->P, h = P / 2 + 1, nb, c0, c, j, p, i, m;
-	size_t Lx = grf_lk_reach(k, hx, P / 2) + 1;
+	size_t Lx = grf_lk_reach(k, hx, P / 2);
 	fftw_complex *S = fftw_malloc(LK_BLOCK * ny * h * sizeof *S);
 	fftw_complex *hs = fftw_malloc(h * sizeof *hs);
 	double *wt = fftw_malloc(P * sizeof *wt);
@@ -229,6 +229,7 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 	*wmax = 0;
 	*l1max = 0;
 	*sr = 0;
+	Lx = Lx ? Lx + 1 : P / 2;   /* P/2 >= the reach (grf_lk_new) */
 	if (!S || !hs || !wt || !B || !G)
 		goto out;
 	fw = fftw_plan_dft_r2c_1d((int)P, wt, S, FFTW_ESTIMATE);

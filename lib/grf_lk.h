@@ -27,27 +27,30 @@
  * w = (T_p + delta I)^-1 c_p per frequency, c its covariance with the
  * lattice (Tikhonov delta = LK_REG times the largest eigenvalue: rows
  * that carry the same information, as an unidentified lateral
- * length-scale makes them, stay solvable), then back along x; they decay
- * away from the datum, and each datum keeps the columns whose outside
- * holds less than LK_TAIL of their l1 mass.  Data sharing the position
- * within a cell and the y (to 2^-36 of a cell) share weights.  The
- * residual covariance is computed with the kept weights (so that the
- * draw's variance at the data is exact), between the data within S_R
- * columns of each other, S_R where it has fallen below LK_RTOL on a
- * probe of the classes.
+ * length-scale makes them, stay solvable), then back along x: P x ny
+ * weights, every column of the torus from the datum's (the torus is
+ * exact for its periodic kernel, so no window is cut).  Data sharing the
+ * position within a cell and the y (to 2^-36 of a cell) share weights.
+ * The residual covariance, by Parseval on the torus, is summed between
+ * the data within S_R columns of each other, S_R where each class's
+ * residual with itself (at every lag, one inverse transform) has fallen
+ * below LK_RTOL for good; a torus whose S_R would pass P/4 is doubled by
+ * the caller.
  *
  * The error left (grf_lk_bound, / sigma2): the cross covariance of the
- * draw at the data with the lattice differs from the kernel by at most
- * twice the weights' mass outside their window, delta times the largest
- * weight (the regularisation), LK_RTOL (residual covariances dropped),
- * the residual's clipped negative eigenvalues, the torus's images and
- * the quantisation of the classes' positions.
+ * draw at the data with the lattice differs from the kernel by delta
+ * times the weight (K w = c - delta w), plus the torus's images and the
+ * datum's covariances beyond the reach taken as 0 (LK_IMAGE_TOL each,
+ * on the weights' sum and on the datum); the data's own covariance by
+ * LK_RTOL (residual covariances dropped) and the residual's clipped
+ * negative eigenvalues; both by the quantisation of the classes'
+ * positions (the kernel's slope times 2^-37 of a cell).
  *
- * Cost, for n data in c classes, ny rows, torus P, window 2W + 1
- * columns: set-up O(P ny^3) (the blocks' eigenpairs) + O(c P ny^2) (the
- * weights) + O(n s W ny) (the residual covariance, s the data within S_R
- * columns of a datum) + O(n^3) (its eigenpairs); memory O(P ny^2) during
- * set-up, then O(c W ny + n^2); per realization O(n W ny + n^2).
+ * Cost, for n data in c classes, ny rows, torus P, s data within S_R
+ * columns of a datum: set-up O(P ny^3) (the blocks' eigenpairs) +
+ * O(c P ny^2) (the weights) + O(n s P ny) (the residual covariance) +
+ * O(n^3) (its eigenpairs); memory O(P ny^2 + c P ny) during set-up, then
+ * O(c P ny + n^2); per realization O(n P ny + n^2).
  */
 #ifndef RQ_GRF_LK_H
 #define RQ_GRF_LK_H
@@ -76,12 +79,13 @@ int grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
     double max_mem, rq_err *e);
 void grf_lk_free(grf_lk *lk);
 
-/* The widest window's half-width W (columns): datum d reads columns
- * floor(tx_d) - W .. floor(tx_d) + W of the lattice. */
+/* W = P/2: datum d reads columns floor(tx_d) - W + 1 .. floor(tx_d) + W
+ * of the lattice. */
 size_t grf_lk_window(const grf_lk *lk);
 double grf_lk_bound(const grf_lk *lk);
 double grf_lk_mem(const grf_lk *lk);
-/* "classes C, torus P, window up to 2W+1, residual reach S" */
+/* "C position classes, weights over P x ny nodes, residuals within S
+ * columns" */
 void grf_lk_describe(const grf_lk *lk, char *buf, size_t len);
 
 /* zd[d] = w_d^T f_L + r_d for realization (seed, index): f_L in A, node
