@@ -29,7 +29,7 @@ struct grf_lk {
 	double *w;            /* per class P x ny: columns -P/2 + 1 .. P/2 */
 	double *F;            /* n x n: sigma Q sqrt(L) of R (col-major) */
 	size_t SR;
-	double bound, mem;
+	double bound, cross, mem;
 };
 
 static double
@@ -61,6 +61,12 @@ double
 grf_lk_bound(const grf_lk *lk)
 {
 	return lk->bound;
+}
+
+double
+grf_lk_cross(const grf_lk *lk)
+{
+	return lk->cross;
 }
 
 double
@@ -503,8 +509,8 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	 * the reach taken as 0: on the weights' sum and on the datum); the
 	 * data's own covariance: R's dropped entries and its clipped
 	 * eigenvalues */
-	lk->bound = delta * wmax + 4 * LK_IMAGE_TOL * (1 + l1) + LK_RTOL +
-	    neg + quant;
+	lk->cross = delta * wmax + 4 * LK_IMAGE_TOL * (1 + l1) + quant;
+	lk->bound = lk->cross + LK_RTOL + neg;
 	*out = lk;
 	return RQ_OK;
 oom:
@@ -547,4 +553,22 @@ grf_lk_draw(const grf_lk *lk, const double *A, size_t sx, size_t sy,
 	rng_normal_fill(seed, index, GRF_NOISE_LK, n, z);
 	cblas_dgemv(CblasColMajor, CblasNoTrans, (int)n, (int)n, 1.0, lk->F,
 	    (int)n, z, 1, 1.0, zd, 1);
+}
+
+void
+grf_lk_spread(const grf_lk *lk, const double *b, double *A, size_t sx,
+    size_t sy, size_t c0)
+{
+	size_t d, i, j, ny = lk->ny, P = lk->P;
+
+	for (d = 0; d < lk->n; d++) {
+		const double *w = lk->w + lk->cls[d] * P * ny;
+		double *base = A + (size_t)((long)c0 + lk->col[d] - (long)(P /
+		    2 - 1)) * sx, bd = b[d];
+		if (bd == 0)
+			continue;
+		for (i = 0; i < P; i++)
+			for (j = 0; j < ny; j++)
+				base[i * sx + j * sy] += bd * w[i * ny + j];
+	}
 }

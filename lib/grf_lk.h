@@ -83,6 +83,9 @@ void grf_lk_free(grf_lk *lk);
  * of the lattice. */
 size_t grf_lk_window(const grf_lk *lk);
 double grf_lk_bound(const grf_lk *lk);
+/* The cross covariance's part of the bound, beta: |(K_LL w_d)(g) -
+ * k(g - x_d)| <= beta sigma2 at every lattice node g. */
+double grf_lk_cross(const grf_lk *lk);
 double grf_lk_mem(const grf_lk *lk);
 /* "C position classes, weights over P x ny nodes, residuals within S
  * columns" */
@@ -93,5 +96,10 @@ void grf_lk_describe(const grf_lk *lk, char *buf, size_t len);
  * r from the normals GRF_NOISE_LK + d (grf_sample.h); z: n doubles. */
 void grf_lk_draw(const grf_lk *lk, const double *A, size_t sx, size_t sy,
     size_t c0, uint64_t seed, uint64_t index, double *zd, double *z);
+
+/* A += sum_d b_d w_d (the layout of grf_lk_draw): then K_LL A is K_LD b
+ * at the lattice's nodes but for beta sigma2 sum |b_d|. */
+void grf_lk_spread(const grf_lk *lk, const double *b, double *A, size_t sx,
+    size_t sy, size_t c0);
 
 #endif

@@ -183,6 +183,8 @@ struct grf_sampler {
 	 * data's (lattice_lk) */
 	grf_lk *lk;
 	char lkstr[128];      /* grf_lk_describe */
+	int lkfft;            /* the draw's kriging by FFT (setup_lk_kriging) */
+	double *lkmean;       /* ... its mean part K_GD alpha, nf */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
 	size_t nyd;           /* the data's distinct rows */
 	size_t *drow;         /* n: datum's row */
@@ -2256,6 +2258,42 @@ xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
  * its symmetric square root.  Returns RQ_OK, 1 when the embedding stays
  * indefinite (and !approx; the figures in s->clipped, s->lam_min), or an
  * error. */
+/* lk: the draw's kriging correction K_GD b by FFT.  With b = alpha + b'
+ * (b' = -(K_DD + nugget I)^-1 (f_D + eps), the realization's part), the
+ * mean's part K_GD alpha is summed once, exactly (krige_direct), into
+ * s->lkmean, and K_GD b' is K_LL W b' by spreading b' with the kriging
+ * weights and one convolution with the embedding.  Its error E (entries
+ * within beta sigma2, grf_lk_cross) leaves the mean exact and moves the
+ * covariance by E A^-1 E^T alone (A = K_DD + nugget I; the cross terms
+ * cancel, Cov(f_G, b') = -K_GD A^-1): at most beta^2 sigma2 n /
+ * lambda_min(A), added to s->bound.  Taken when that is within
+ * GRF_COND_TOL / 10 (A's smallest eigenvalue at least the nugget and
+ * jitter, less round-off), else the direct sum per realization. */
+static int
+setup_lk_kriging(grf_sampler *s, rq_err *e)
+{
+	double lmin = s->m->nugget + s->jitter_d - (double)s->n * 1e-15 *
+	    s->k.sigma2, beta = grf_lk_cross(s->lk), e2, *tmp;
+
+	if (!(lmin > 0))
+		return RQ_OK;
+	e2 = beta * beta * s->k.sigma2 * (double)s->n / lmin;
+	if (e2 > GRF_COND_TOL / 10)
+		return RQ_OK;
+	s->lkmean = calloc(s->nf, sizeof *s->lkmean);
+	tmp = malloc((s->g.nx + s->g.ny) * sizeof *tmp);
+	if (!s->lkmean || !tmp) {
+		free(tmp);
+		return oom(e);
+	}
+	krige_direct(s, s->alpha, s->lkmean, tmp);
+	free(tmp);
+	s->lkfft = 1;
+	s->bound += e2;
+	s->mem += (double)s->nf * 8;
+	return RQ_OK;
+}
+
 static int
 setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 {
@@ -2280,6 +2318,7 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 			setup_reach(s);
 			if (s->bound > GRF_COND_TOL)
 				return 2;
+			rc = setup_lk_kriging(s, e);
 		}
 		return rc;
 	}
@@ -2370,6 +2409,8 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 		setup_reach(s);
 		if (s->bound > GRF_COND_TOL)
 			return 2;
+		if (s->lk && (rc = setup_lk_kriging(s, e)))
+			return rc;
 	} else if (s->n) {
 		s->dnode = malloc(s->n * sizeof *s->dnode);
 		if (!s->dnode)
@@ -2563,7 +2604,10 @@ fft_kriging(const grf_sampler *s, ws *w, const double *b)
 	size_t i, iy, ny = s->my;
 
 	memset(w->R, 0, s->nR * sizeof *w->R);
-	for (i = 0; i < s->n; i++) {
+	if (s->lk)     /* the data off the lattice: their kriging weights */
+		grf_lk_spread(s->lk, b, w->R, s->xf ? 1 : s->my, s->xf ?
+		    s->ldr : 1, s->ox);
+	for (i = 0; i < s->n && !s->lk; i++) {
 		if (s->sep && !s->xf) {
 			size_t jy = s->dnode[i] / s->ldr;
 			size_t ix = s->dnode[i] % s->ldr;
@@ -2665,6 +2709,15 @@ draw_fft(const grf_sampler *s, ws *w, uint64_t seed, uint64_t index)
 	 * eps), f += K_GD b */
 	LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, s->Ld,
 	    (lapack_int)n, w->zd, (lapack_int)n);
+	if (s->lkfft) {   /* b' = -A^-1 (f_D + eps); K_GD alpha cached */
+		for (i = 0; i < n; i++)
+			w->zd[i] = -w->zd[i];
+		fft_kriging(s, w, w->zd);
+		fft_gather(s, w->R, s->xf, s->xf ? s->ldr : s->my, w->f);
+		for (i = 0; i < s->nf; i++)
+			w->f[i] += s->lkmean[i];
+		return;
+	}
 	for (i = 0; i < n; i++)
 		w->zd[i] = s->alpha[i] - w->zd[i];
 	if (s->off) {
@@ -3193,6 +3246,7 @@ grf_sampler_free(grf_sampler *s)
 	free(s->ky);
 	free(s->dnode);
 	grf_lk_free(s->lk);
+	free(s->lkmean);
 	free(s->tx);
 	free(s->ty);
 	free(s->drow);
