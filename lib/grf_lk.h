@@ -50,7 +50,8 @@
  * columns of a datum: set-up O(P ny^3) (the blocks' eigenpairs) +
  * O(c P ny^2) (the weights) + O(n s P ny) (the residual covariance) +
  * O(n^3) (its eigenpairs); memory O(P ny^2 + c P ny) during set-up, then
- * O(c P ny + n^2); per realization O(n P ny + n^2).
+ * O(c P ny + n^2); per realization O(n P ny + n^2) (the draw at the
+ * data, and grf_lk_spread for the kriging correction by FFT).
  */
 #ifndef RQ_GRF_LK_H
 #define RQ_GRF_LK_H
