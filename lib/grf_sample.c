@@ -2251,13 +2251,6 @@ xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
 	}
 }
 
-/* Chooses the padding (growing it until the embedding is non-negative
- * definite), roots the spectrum, places the data and plans the FFTs.
- * Separable kernels on up to FFT_SEP_MAX_NY lateral nodes are embedded
- * along x alone (s->sep), their cross-track factor applied exactly by
- * its symmetric square root.  Returns RQ_OK, 1 when the embedding stays
- * indefinite (and !approx; the figures in s->clipped, s->lam_min), or an
- * error. */
 /* lk: the draw's kriging correction K_GD b by FFT.  With b = alpha + b'
  * (b' = -(K_DD + nugget I)^-1 (f_D + eps), the realization's part), the
  * mean's part K_GD alpha is summed once, exactly (krige_direct), into
@@ -2294,6 +2287,13 @@ setup_lk_kriging(grf_sampler *s, rq_err *e)
 	return RQ_OK;
 }
 
+/* Chooses the padding (growing it until the embedding is non-negative
+ * definite), roots the spectrum, places the data and plans the FFTs.
+ * Separable kernels on up to FFT_SEP_MAX_NY lateral nodes are embedded
+ * along x alone (s->sep), their cross-track factor applied exactly by
+ * its symmetric square root.  Returns RQ_OK, 1 when the embedding stays
+ * indefinite (and !approx; the figures in s->clipped, s->lam_min), or an
+ * error. */
 static int
 setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 {
@@ -2877,6 +2877,8 @@ static int
 ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 {
 	ws *w = calloc(1, sizeof *w);
+	/* G: a data row's spectrum, or the lattice kriging's normals */
+	size_t ng = 2 * (s->mx + 1) > s->n ? 2 * (s->mx + 1) : s->n;
 
 	*out = NULL;
 	if (!w)
@@ -2905,9 +2907,8 @@ ws_new(const grf_sampler *s, int with_buf, ws **out, rq_err *e)
 			    NOISE_BLOCK) * s->my * sizeof *w->T);
 		if (fft_f_is_T(s))
 			w->f = w->T;
-		if (s->off && (!(w->G = malloc((2 * (s->mx + 1) > s->n ? 2 *
-		    (s->mx + 1) : s->n) * sizeof *w->G)) || !(w->kb = malloc((s->g.nx + s->g.ny) * sizeof
-		    *w->kb))))
+		if (s->off && (!(w->G = malloc(ng * sizeof *w->G)) ||
+		    !(w->kb = malloc((s->g.nx + s->g.ny) * sizeof *w->kb))))
 			goto fail;
 	}
 	if (!w->f && !(w->f = malloc(s->nf * sizeof *w->f)))
