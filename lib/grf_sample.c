@@ -182,7 +182,7 @@ struct grf_sampler {
 	 * (grf_lk.h); the lattice is unrefined, the grid's rows and the
 	 * data's (lattice_lk) */
 	grf_lk *lk;
-	char lkstr[128];      /* grf_lk_describe */
+	char lkstr[160];      /* grf_lk_describe */
 	int lkfft;            /* the draw's kriging by FFT (setup_lk_kriging) */
 	double *lkmean;       /* ... its mean part K_GD alpha, nf */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
@@ -2282,6 +2282,8 @@ setup_lk_kriging(grf_sampler *s, rq_err *e)
 	krige_direct(s, s->alpha, s->lkmean, tmp);
 	free(tmp);
 	s->lkfft = 1;
+	snprintf(s->lkstr + strlen(s->lkstr), sizeof s->lkstr -
+	    strlen(s->lkstr), ", the correction by FFT");
 	s->bound += e2;
 	s->mem += (double)s->nf * 8;
 	return RQ_OK;
