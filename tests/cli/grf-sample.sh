@@ -132,6 +132,24 @@ $S -m scatm.grf $H -n 4 -s 6 -o mm4.rgrd
 for i in 0 1 2 3; do $S -m scatm.grf $H -n 1 --index $i -s 6 >> mm1.rgrd; done
 $S -m scatm.grf $H -n 4 -s 6 -j 2 -o mmj.rgrd
 check "... -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s mm4.rgrd mm1.rgrd && cmp -s mm4.rgrd mmj.rgrd"
+# ... on real data: the shipped Belgian block measured on the paper's
+# layout (0.0762 m x 1.2192 m, off the 2 cm x 5 cm lattice), its matern32
+# fit; 200 draws against --mean and --std at all 4949 nodes: the draws'
+# mean within 6 standard errors everywhere, their variance over the
+# posterior's 1 within 0.1 on average (seed fixed: deterministic); under
+# make memcheck the 200 draws run natively (the lines above cover the
+# same code under valgrind)
+$R -R 731/733/-1.2192/1.2192 -I 0.0762/1.2192 -f xyz -o bm.csv "$BB"
+grf-fit -k matern32 --mean const --profile no -o bm.grf bm.csv 2> /dev/null
+Q="-R 731/733/-1.2/1.2 -I 0.02/0.05"
+$S -m bm.grf $Q --mean --std | $R -f xyz | grep -v '^#' > bms.csv
+"${RQ_NATIVE:+$RQ_NATIVE/}$S" -m bm.grf $Q -n 200 -s 9 -o bm.rgrd
+$R -i all -f xyz bm.rgrd | grep -v '^#' > bmd.csv
+check "real road, matern32 off the lattice: 200 draws match --mean (max |z| <= 6) and --std (variance ratio 1 +- 0.1)" awk -F, 'NR == FNR { if (FNR > 1) { m[$1 "," $2] = $3; s[$1 "," $2] = $4 } next }
+	FNR > 1 { k = $2 "," $3; a[k] += $4; b[k] += $4 * $4; c[k]++ }
+	END { for (k in m) { n = c[k]; mu = a[k] / n; v = (b[k] / n - mu * mu) * n / (n - 1)
+		z = (mu - m[k]) / (s[k] / sqrt(n)); if (z < 0) z = -z; if (z > zm) zm = z; r += v / (s[k] * s[k]); nk++ }
+		exit !(nk == 4949 && n == 200 && zm <= 6 && r / nk > 0.9 && r / nk < 1.1) }' bms.csv bmd.csv
 $S -m se.grf $G -s 78 -o other.rgrd
 check "another seed, another road" sh -c "! cmp -s other.rgrd one.fft.rgrd"
 
