@@ -1,6 +1,7 @@
 /* grf_lk.c — the prior draw at data off the lattice as the lattice's
  * kriging plus its exact residual (grf_lk.h). */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 #define LK_QUANT 68719476736.0 /* 2^36: classes' positions, per cell */
 #define LK_BLOCK 16           /* classes per block of the weights */
 #define LK_2PI 6.28318530717958647692
+#define LK_MAXT 64            /* threads of the set-up at most */
 
 struct grf_lk {
 	size_t n, ny, nc, P;
@@ -214,14 +216,29 @@ out:
  * and w = Q g by the eigenpairs, and back; V = L^1/2 g (P/2 + 1 x ny
  * complex per class) for the residual covariance.  A class's residual
  * with itself at shift s, R_aa(s) = k(s hx, 0) - w^T K w(. - s), comes
- * with it (one inverse transform): *sr the shift beyond which it stays
- * within LK_RTOL up to P/2, the largest over the classes.  Returns 0,
- * or -1 (memory). */
-static int
-lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
-    const double *Q, const double *L, const double *tau0, double delta,
-    double *V, double *wmax, double *l1max, size_t *sr)
+ * with it (one inverse transform): sr the shift beyond which it stays
+ * within LK_RTOL up to P/2, the largest over the classes.  Job tid of T
+ * takes the blocks tid, tid + T, ...: each class's numbers are the same
+ * whatever T. */
+struct lkjob {
+	grf_lk *lk;
+	const grf_kernel *k;
+	double hx, hy, delta;
+	const double *Q, *L, *tau0;
+	double *V;
+	fftw_plan fw, bw;
+	int tid, T, rc;
+	double wmax, l1max;
+	size_t sr;
+};
+
+static void *
+lk_weights_job(void *arg)
 {
+	struct lkjob *jb = arg;
+	grf_lk *lk = jb->lk;
+	const grf_kernel *k = jb->k;
+	double hx = jb->hx, hy = jb->hy, delta = jb->delta;
 	size_t ny = lk->ny, P = lk->P, h = P / 2 + 1, nb, c0, c, j, p, i, m;
 	size_t Lx = grf_lk_reach(k, hx, P / 2);
 	fftw_complex *S = fftw_malloc(LK_BLOCK * ny * h * sizeof *S);
@@ -229,20 +246,13 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 	double *wt = fftw_malloc(P * sizeof *wt);
 	double *B = malloc(ny * 2 * LK_BLOCK * sizeof *B);
 	double *G = malloc(ny * 2 * LK_BLOCK * sizeof *G);
-	fftw_plan fw = NULL, bw = NULL;
-	int rc = -1;
 
-	*wmax = 0;
-	*l1max = 0;
-	*sr = 0;
+	jb->rc = -1;
 	Lx = Lx ? Lx + 1 : P / 2;   /* P/2 >= the reach (grf_lk_new) */
 	if (!S || !hs || !wt || !B || !G)
 		goto out;
-	fw = fftw_plan_dft_r2c_1d((int)P, wt, S, FFTW_ESTIMATE);
-	bw = fftw_plan_dft_c2r_1d((int)P, S, wt, FFTW_ESTIMATE);
-	if (!fw || !bw)
-		goto out;
-	for (c0 = 0; c0 < lk->nc; c0 += nb) {
+	for (c0 = (size_t)jb->tid * LK_BLOCK; c0 < lk->nc; c0 += (size_t)jb->T *
+	    LK_BLOCK) {
 		nb = lk->nc - c0 < LK_BLOCK ? lk->nc - c0 : LK_BLOCK;
 		for (c = 0; c < nb; c++)
 			for (j = 0; j < ny; j++) {
@@ -257,11 +267,12 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 					wt[i] = row && fabs(u - im) <= (double)Lx ?
 					    kv(k, (u - im) * hx, dy) : 0;
 				}
-				fftw_execute_dft_r2c(fw, wt, S + (c * ny + j) *
+				fftw_execute_dft_r2c(jb->fw, wt, S + (c * ny + j) *
 				    h);
 			}
 		for (p = 0; p < h; p++) {
-			const double *Qp = Q + p * ny * ny, *Lp = L + p * ny;
+			const double *Qp = jb->Q + p * ny * ny;
+			const double *Lp = jb->L + p * ny;
 			for (c = 0; c < nb; c++)
 				for (j = 0; j < ny; j++) {
 					const double *sv = (const double *)(S +
@@ -276,7 +287,7 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 				for (m = 0; m < ny; m++)
 					G[m + c * ny] /= Lp[m] + delta;
 			for (c = 0; c < nb; c++) {
-				double *v = V + ((c0 + c) * h + p) * 2 * ny;
+				double *v = jb->V + ((c0 + c) * h + p) * 2 * ny;
 				for (m = 0; m < ny; m++) {
 					double r = sqrt(Lp[m]);
 					v[2 * m] = r * G[m + c * ny];
@@ -297,48 +308,124 @@ lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 		for (c = 0; c < nb; c++) {
 			size_t a = c0 + c, s0;
 			double l1 = 0, *wa = lk->w + a * P * ny;
-			const double *v = V + a * h * 2 * ny;
+			const double *v = jb->V + a * h * 2 * ny;
 			for (j = 0; j < ny; j++) {
-				fftw_execute_dft_c2r(bw, S + (c * ny + j) * h, wt);
+				fftw_execute_dft_c2r(jb->bw, S + (c * ny + j) * h,
+				    wt);
 				/* column i - P/2 + 1 of the datum's */
 				for (i = 0; i < P; i++) {
 					double x = wt[(i + P / 2 + 1) % P] /
 					    (double)P;
 					wa[i * ny + j] = x;
 					l1 += fabs(x);
-					if (fabs(x) > *wmax)
-						*wmax = fabs(x);
+					if (fabs(x) > jb->wmax)
+						jb->wmax = fabs(x);
 				}
 			}
-			if (l1 > *l1max)
-				*l1max = l1;
+			if (l1 > jb->l1max)
+				jb->l1max = l1;
 			/* R_aa(s): the inverse transform of tau0 - |V|^2 */
 			for (p = 0; p < h; p++) {
 				double q2 = 0;
 				for (m = 0; m < 2 * ny; m++)
 					q2 += v[p * 2 * ny + m] * v[p * 2 * ny + m];
-				((double *)hs)[2 * p] = tau0[p] - q2;
+				((double *)hs)[2 * p] = jb->tau0[p] - q2;
 				((double *)hs)[2 * p + 1] = 0;
 			}
-			fftw_execute_dft_c2r(bw, hs, wt);
+			fftw_execute_dft_c2r(jb->bw, hs, wt);
 			for (s0 = P / 2; s0 > 0 && fabs(wt[s0]) / (double)P <=
 			    LK_RTOL; s0--)
 				;
-			if (s0 + 1 > *sr)
-				*sr = s0 + 1;
+			if (s0 + 1 > jb->sr)
+				jb->sr = s0 + 1;
 		}
 	}
-	rc = 0;
+	jb->rc = 0;
 out:
-	if (fw)
-		fftw_destroy_plan(fw);
-	if (bw)
-		fftw_destroy_plan(bw);
 	fftw_free(S);
 	fftw_free(hs);
 	fftw_free(wt);
 	free(B);
 	free(G);
+	return NULL;
+}
+
+/* Runs fn on T jobs of `size` bytes each: the first on this thread, the
+ * others on their own (or here, when a thread cannot start). */
+static void
+lk_run(void *(*fn)(void *), void *jobs, size_t size, int T)
+{
+	pthread_t tid[LK_MAXT];
+	int started[LK_MAXT] = { 0 }, t;
+
+	for (t = 1; t < T; t++)
+		started[t] = pthread_create(&tid[t], NULL, fn, (char *)jobs +
+		    (size_t)t * size) == 0;
+	fn(jobs);
+	for (t = 1; t < T; t++) {
+		if (started[t])
+			pthread_join(tid[t], NULL);
+		else
+			fn((char *)jobs + (size_t)t * size);
+	}
+}
+
+static int
+lk_weights(grf_lk *lk, const grf_kernel *k, double hx, double hy,
+    const double *Q, const double *L, const double *tau0, double delta,
+    double *V, int T, double *wmax, double *l1max, size_t *sr)
+{
+	size_t P = lk->P, h = P / 2 + 1;
+	double *wt = fftw_malloc(P * sizeof *wt);
+	fftw_complex *S = fftw_malloc(h * sizeof *S);
+	struct lkjob jb[LK_MAXT];
+	int t, rc = -1;
+
+	*wmax = *l1max = 0;
+	*sr = 0;
+	memset(jb, 0, sizeof jb);
+	if (!wt || !S)
+		goto out;
+	/* the plans, made here (the planner is not thread-safe), serve
+	 * every job's arrays (fftw_malloc aligns them alike) */
+	jb[0].fw = fftw_plan_dft_r2c_1d((int)P, wt, S, FFTW_ESTIMATE);
+	jb[0].bw = fftw_plan_dft_c2r_1d((int)P, S, wt, FFTW_ESTIMATE);
+	if (!jb[0].fw || !jb[0].bw)
+		goto out;
+	for (t = 0; t < T; t++) {
+		jb[t].lk = lk;
+		jb[t].k = k;
+		jb[t].hx = hx;
+		jb[t].hy = hy;
+		jb[t].delta = delta;
+		jb[t].Q = Q;
+		jb[t].L = L;
+		jb[t].tau0 = tau0;
+		jb[t].V = V;
+		jb[t].fw = jb[0].fw;
+		jb[t].bw = jb[0].bw;
+		jb[t].tid = t;
+		jb[t].T = T;
+	}
+	lk_run(lk_weights_job, jb, sizeof jb[0], T);
+	rc = 0;
+	for (t = 0; t < T; t++) {
+		if (jb[t].rc)
+			rc = -1;
+		if (jb[t].wmax > *wmax)
+			*wmax = jb[t].wmax;
+		if (jb[t].l1max > *l1max)
+			*l1max = jb[t].l1max;
+		if (jb[t].sr > *sr)
+			*sr = jb[t].sr;
+	}
+out:
+	if (jb[0].fw)
+		fftw_destroy_plan(jb[0].fw);
+	if (jb[0].bw)
+		fftw_destroy_plan(jb[0].bw);
+	fftw_free(wt);
+	fftw_free(S);
 	return rc;
 }
 
@@ -360,16 +447,69 @@ lcol_cmp(const void *a, const void *b)
 /* R between the data within S_R columns of each other, on the torus:
  * R_de = k(x_d - x_e) - (1/P) sum_p c_p Re(e^(-2 pi i p s / P) V_a^H
  * V_b) (c_p = 1 at p = 0 and P/2, else 2; s the columns from d to e;
- * R = K_DD - W^T K W by Parseval), its eigenpairs, F = sigma Q L^1/2. */
+ * R = K_DD - W^T K W by Parseval), its eigenpairs, F = sigma Q L^1/2.
+ * Job tid of T takes the data tid, tid + T, ... in column order (each
+ * pair once, from its first datum). */
+struct lkrjob {
+	const grf_lk *lk;
+	const grf_kernel *k;
+	double hx, hy;
+	const double *V, *tw;
+	const lcol *ord;
+	double *R;
+	int tid, T;
+};
+
+static void *
+lk_resid_job(void *arg)
+{
+	const struct lkrjob *jb = arg;
+	const grf_lk *lk = jb->lk;
+	size_t n = lk->n, ny = lk->ny, P = lk->P, h = P / 2 + 1, i, j, p;
+	const lcol *ord = jb->ord;
+
+	for (i = (size_t)jb->tid; i < n; i += (size_t)jb->T) {
+		size_t d = ord[i].i, q, a = lk->cls[d];
+		for (q = i; q < n && ord[q].c - ord[i].c <= (long)lk->SR; q++) {
+			size_t e2 = ord[q].i, b = lk->cls[e2];
+			size_t s = (size_t)(ord[q].c - ord[i].c);
+			const double *va = jb->V + a * h * 2 * ny;
+			const double *vb = jb->V + b * h * 2 * ny;
+			double acc = 0, r;
+			for (p = 0; p < h; p++) {
+				const double *x = va + p * 2 * ny;
+				const double *y = vb + p * 2 * ny;
+				const double *t = jb->tw + 2 * (p * s % P);
+				double re = 0, im = 0;
+				for (j = 0; j < ny; j++) {
+					re += x[2 * j] * y[2 * j] + x[2 * j + 1] *
+					    y[2 * j + 1];
+					im += x[2 * j] * y[2 * j + 1] - x[2 * j +
+					    1] * y[2 * j];
+				}
+				acc += (p == 0 || 2 * p == P ? 1.0 : 2.0) *
+				    (t[0] * re - t[1] * im);
+			}
+			r = kv(jb->k, (lk->cu[a] - lk->cu[b] - (double)s) *
+			    jb->hx, (lk->cy[a] - lk->cy[b]) * jb->hy) - acc /
+			    (double)P;
+			jb->R[d + e2 * n] = r;
+			jb->R[e2 + d * n] = r;
+		}
+	}
+	return NULL;
+}
+
 static int
 lk_residual(grf_lk *lk, const grf_kernel *k, double hx, double hy,
-    const double *V, double *neg)
+    const double *V, int T, double *neg)
 {
-	size_t n = lk->n, ny = lk->ny, P = lk->P, h = P / 2 + 1, i, j, p;
+	size_t n = lk->n, P = lk->P, i, j, p;
 	double *R = calloc(n * n, sizeof *R), *lam = malloc(n * sizeof *lam);
 	double *tw = malloc(2 * P * sizeof *tw);
 	lcol *ord = malloc(n * sizeof *ord);
-	int rc = -1;
+	struct lkrjob jb[LK_MAXT];
+	int t, rc = -1;
 
 	if (!R || !lam || !tw || !ord)
 		goto out;
@@ -382,34 +522,19 @@ lk_residual(grf_lk *lk, const grf_kernel *k, double hx, double hy,
 		ord[i].i = i;
 	}
 	qsort(ord, n, sizeof *ord, lcol_cmp);
-	for (i = 0; i < n; i++) {
-		size_t d = ord[i].i, q, a = lk->cls[d];
-		for (q = i; q < n && ord[q].c - ord[i].c <= (long)lk->SR; q++) {
-			size_t e2 = ord[q].i, b = lk->cls[e2];
-			size_t s = (size_t)(ord[q].c - ord[i].c);
-			const double *va = V + a * h * 2 * ny;
-			const double *vb = V + b * h * 2 * ny;
-			double acc = 0, r;
-			for (p = 0; p < h; p++) {
-				const double *x = va + p * 2 * ny;
-				const double *y = vb + p * 2 * ny;
-				const double *t = tw + 2 * (p * s % P);
-				double re = 0, im = 0;
-				for (j = 0; j < ny; j++) {
-					re += x[2 * j] * y[2 * j] + x[2 * j + 1] *
-					    y[2 * j + 1];
-					im += x[2 * j] * y[2 * j + 1] - x[2 * j +
-					    1] * y[2 * j];
-				}
-				acc += (p == 0 || 2 * p == P ? 1.0 : 2.0) *
-				    (t[0] * re - t[1] * im);
-			}
-			r = kv(k, (lk->cu[a] - lk->cu[b] - (double)s) * hx,
-			    (lk->cy[a] - lk->cy[b]) * hy) - acc / (double)P;
-			R[d + e2 * n] = r;
-			R[e2 + d * n] = r;
-		}
+	for (t = 0; t < T; t++) {
+		jb[t].lk = lk;
+		jb[t].k = k;
+		jb[t].hx = hx;
+		jb[t].hy = hy;
+		jb[t].V = V;
+		jb[t].tw = tw;
+		jb[t].ord = ord;
+		jb[t].R = R;
+		jb[t].tid = t;
+		jb[t].T = T;
 	}
+	lk_run(lk_resid_job, jb, sizeof jb[0], T);
 	if (n && LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', (lapack_int)n, R,
 	    (lapack_int)n, lam) != 0)
 		goto out;
@@ -435,13 +560,13 @@ out:
 int
 grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
     size_t ny, size_t P, size_t n, const double *tx, const double *ty,
-    double max_mem, rq_err *e)
+    int threads, double max_mem, rq_err *e)
 {
 	grf_lk *lk;
 	size_t h = P / 2 + 1, n1 = n ? n : 1;
 	double *Q = NULL, *L = NULL, *V = NULL, *tau0 = NULL;
 	double lmax, delta, wmax, l1, neg = 0, quant, need;
-	int rc;
+	int rc, T;
 
 	*out = NULL;
 	if (!(lk = calloc(1, sizeof *lk)))
@@ -481,7 +606,8 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	if (lk_blocks(k, hx, hy, ny, P, Q, L, &lmax, tau0))
 		goto oom;
 	delta = LK_REG * lmax;
-	rc = lk_weights(lk, k, hx, hy, Q, L, tau0, delta, V, &wmax, &l1,
+	T = threads < 1 ? 1 : threads > LK_MAXT ? LK_MAXT : threads;
+	rc = lk_weights(lk, k, hx, hy, Q, L, tau0, delta, V, T, &wmax, &l1,
 	    &lk->SR);
 	free(Q);
 	free(L);
@@ -494,7 +620,7 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 		grf_lk_free(lk);
 		return 1;
 	}
-	rc = lk_residual(lk, k, hx, hy, V, &neg);
+	rc = lk_residual(lk, k, hx, hy, V, T, &neg);
 	free(V);
 	V = NULL;
 	if (rc)

@@ -71,13 +71,15 @@ size_t grf_lk_reach(const grf_kernel *k, double hx, size_t lmax);
 
 /* Plans the draw at n data at tx, ty (lattice cells from the grid's
  * first node, x and y; any value) from a lattice of ny rows at spacing
- * hx, hy and columns along x (torus P, even, at least 2 grf_lk_reach).
+ * hx, hy and columns along x (torus P, even, at least 2 grf_lk_reach),
+ * the weights and the residual covariance on `threads` threads (the
+ * same numbers for any count).
  * Returns RQ_OK, 1 when the residuals' covariance does not decay within
  * P/4 columns (a larger torus may do), 2 when the plan would need more
  * than max_mem bytes (> 0; why in e), or an error. */
 int grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
     size_t ny, size_t P, size_t n, const double *tx, const double *ty,
-    double max_mem, rq_err *e);
+    int threads, double max_mem, rq_err *e);
 void grf_lk_free(grf_lk *lk);
 
 /* W = P/2: datum d reads columns floor(tx_d) - W + 1 .. floor(tx_d) + W

@@ -1013,7 +1013,7 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	for (P0 = P = fft_size(2 * L + 2); s->o.draws;
 	    P = fft_size(2 * P)) {
 		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, (size_t)(yhi -
-		    ylo + 1), P, s->n, tx, ty, s->o.max_mem, e);
+		    ylo + 1), P, s->n, tx, ty, s->o.threads, s->o.max_mem, e);
 		if (rc != 1 || P >= LK_TORUS_GROW * P0)
 			break;
 	}
