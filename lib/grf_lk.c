@@ -14,7 +14,6 @@
 #include "grf_sample.h"
 #include "rng.h"
 
-#define LK_IMAGE_TOL 1e-13    /* the kernel at the torus's half-length */
 #define LK_REG 1e-14          /* Tikhonov delta / the largest eigenvalue */
 #define LK_RTOL 1e-11         /* residual covariance beyond S_R columns */
 #define LK_QUANT 68719476736.0 /* 2^36: classes' positions, per cell */
@@ -24,6 +23,7 @@
 
 struct grf_lk {
 	size_t n, ny, nc, P;
+	size_t reach;         /* k <= GRF_LK_IMAGE_TOL sigma2 beyond it */
 	double sigma;
 	size_t *cls;          /* n: the datum's class */
 	long *col;            /* n: floor(tx), the datum's column */
@@ -40,17 +40,6 @@ kv(const grf_kernel *k, double dx, double dy)
 	double x[2] = { dx, dy }, x0[2] = { 0, 0 };
 
 	return grf_kernel_eval(k, x, x0, NULL) / k->sigma2;
-}
-
-size_t
-grf_lk_reach(const grf_kernel *k, double hx, size_t lmax)
-{
-	size_t L;
-
-	for (L = 1; L <= lmax; L++)
-		if (fabs(kv(k, (double)L * hx, 0)) <= LK_IMAGE_TOL)
-			return L;
-	return 0;
 }
 
 size_t
@@ -240,7 +229,6 @@ lk_weights_job(void *arg)
 	const grf_kernel *k = jb->k;
 	double hx = jb->hx, hy = jb->hy, delta = jb->delta;
 	size_t ny = lk->ny, P = lk->P, h = P / 2 + 1, nb, c0, c, j, p, i, m;
-	size_t Lx = grf_lk_reach(k, hx, P / 2);
 	fftw_complex *S = fftw_malloc(LK_BLOCK * ny * h * sizeof *S);
 	fftw_complex *hs = fftw_malloc(h * sizeof *hs);
 	double *wt = fftw_malloc(P * sizeof *wt);
@@ -248,7 +236,6 @@ lk_weights_job(void *arg)
 	double *G = malloc(ny * 2 * LK_BLOCK * sizeof *G);
 
 	jb->rc = -1;
-	Lx = Lx ? Lx + 1 : P / 2;   /* P/2 >= the reach (grf_lk_new) */
 	if (!S || !hs || !wt || !B || !G)
 		goto out;
 	for (c0 = (size_t)jb->tid * LK_BLOCK; c0 < lk->nc; c0 += (size_t)jb->T *
@@ -259,12 +246,14 @@ lk_weights_job(void *arg)
 				double u = lk->cu[c0 + c], yq = lk->cy[c0 + c];
 				double dy = (yq - (double)j) * hy;
 				/* beyond the reach (the kernel decreases in each
-				 * |lag|) the entries are below LK_IMAGE_TOL: 0 */
-				int row = fabs(kv(k, 0, dy)) > LK_IMAGE_TOL;
+				 * |lag|) the entries are below GRF_LK_IMAGE_TOL:
+				 * 0 */
+				int row = fabs(kv(k, 0, dy)) > GRF_LK_IMAGE_TOL;
 				for (i = 0; i < P; i++) {
 					double im = i <= P / 2 ? (double)i :
 					    (double)i - (double)P;
-					wt[i] = row && fabs(u - im) <= (double)Lx ?
+					wt[i] = row && fabs(u - im) <= (double)(lk->reach
+					    + 1) ?
 					    kv(k, (u - im) * hx, dy) : 0;
 				}
 				fftw_execute_dft_r2c(jb->fw, wt, S + (c * ny + j) *
@@ -559,8 +548,8 @@ out:
 
 int
 grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
-    size_t ny, size_t P, size_t n, const double *tx, const double *ty,
-    int threads, double max_mem, rq_err *e)
+    size_t ny, size_t reach, size_t P, size_t n, const double *tx,
+    const double *ty, int threads, double max_mem, rq_err *e)
 {
 	grf_lk *lk;
 	size_t h = P / 2 + 1, n1 = n ? n : 1;
@@ -574,6 +563,7 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	lk->n = n;
 	lk->ny = ny;
 	lk->P = P;
+	lk->reach = reach;
 	lk->sigma = sqrt(k->sigma2);
 	lk->cls = malloc(n1 * sizeof *lk->cls);
 	lk->col = malloc(n1 * sizeof *lk->col);
@@ -635,7 +625,7 @@ grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
 	 * the reach taken as 0: on the weights' sum and on the datum); the
 	 * data's own covariance: R's dropped entries and its clipped
 	 * eigenvalues */
-	lk->cross = delta * wmax + 4 * LK_IMAGE_TOL * (1 + l1) + quant;
+	lk->cross = delta * wmax + 4 * GRF_LK_IMAGE_TOL * (1 + l1) + quant;
 	lk->bound = lk->cross + LK_RTOL + neg;
 	*out = lk;
 	return RQ_OK;
@@ -660,18 +650,11 @@ grf_lk_draw(const grf_lk *lk, const double *A, size_t sx, size_t sy,
 		const double *base = A + (size_t)((long)c0 + lk->col[d] -
 		    (long)(P / 2 - 1)) * sx;
 		double acc = 0;
-		if (sy == 1)
-			for (i = 0; i < P; i++) {
-				const double *wr = w + i * ny, *ar = base + i * sx;
-				for (j = 0; j < ny; j++)
-					acc += wr[j] * ar[j];
-			}
-		else   /* rows apart: the weights row by row */
-			for (j = 0; j < ny; j++) {
-				const double *ar = base + j * sy;
-				for (i = 0; i < P; i++)
-					acc += w[i * ny + j] * ar[i * sx];
-			}
+		/* row by row: along a row the lattice draw of the circles per
+		 * x frequency is contiguous (sx = 1) */
+		for (j = 0; j < ny; j++)
+			for (i = 0; i < P; i++)
+				acc += w[i * ny + j] * base[i * sx + j * sy];
 		zd[d] = acc;
 	}
 	if (n == 0)
@@ -693,8 +676,8 @@ grf_lk_spread(const grf_lk *lk, const double *b, double *A, size_t sx,
 		    2 - 1)) * sx, bd = b[d];
 		if (bd == 0)
 			continue;
-		for (i = 0; i < P; i++)
-			for (j = 0; j < ny; j++)
+		for (j = 0; j < ny; j++)
+			for (i = 0; i < P; i++)
 				base[i * sx + j * sy] += bd * w[i * ny + j];
 	}
 }

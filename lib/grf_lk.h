@@ -19,8 +19,8 @@
  *
  * How the weights are computed.  Along x the lattice is taken as
  * infinite and periodised on a torus of P columns, P at least twice the
- * kernel's reach (where it falls below LK_IMAGE_TOL sigma2), so that the
- * torus's covariance is the kernel's but for those images; there K_LL is
+ * kernel's reach (where it falls below GRF_LK_IMAGE_TOL sigma2), so that
+ * the torus's covariance is the kernel's but for those images; there K_LL is
  * block-diagonal in the x frequency p, each block T_p the ny x ny
  * covariance of the rows at that frequency (real symmetric: the kernel is
  * even in x), factored once by its eigenpairs.  A datum's weights are
@@ -40,7 +40,7 @@
  * The error left (grf_lk_bound, / sigma2): the cross covariance of the
  * draw at the data with the lattice differs from the kernel by delta
  * times the weight (K w = c - delta w), plus the torus's images and the
- * datum's covariances beyond the reach taken as 0 (LK_IMAGE_TOL each,
+ * datum's covariances beyond the reach taken as 0 (GRF_LK_IMAGE_TOL each,
  * on the weights' sum and on the datum); the data's own covariance by
  * LK_RTOL (residual covariances dropped) and the residual's clipped
  * negative eigenvalues; both by the quantisation of the classes'
@@ -64,22 +64,23 @@
 
 typedef struct grf_lk grf_lk;
 
-/* The columns P/2 the torus needs on each side: the kernel's reach
- * along x at lattice step hx (k(L hx, 0) <= LK_IMAGE_TOL sigma2), or 0
- * when it is beyond `lmax` columns. */
-size_t grf_lk_reach(const grf_kernel *k, double hx, size_t lmax);
+/* The tolerance of the kernel's reach along x (|k| below it times
+ * sigma2): the torus is at least twice the reach, the datum's
+ * covariances beyond it are taken as 0. */
+#define GRF_LK_IMAGE_TOL 1e-13
 
 /* Plans the draw at n data at tx, ty (lattice cells from the grid's
  * first node, x and y; any value) from a lattice of ny rows at spacing
- * hx, hy and columns along x (torus P, even, at least 2 grf_lk_reach),
+ * hx, hy and columns along x (the kernel's reach along x `reach`
+ * columns at GRF_LK_IMAGE_TOL; torus P, even, at least 2 reach + 2),
  * the weights and the residual covariance on `threads` threads (the
  * same numbers for any count).
  * Returns RQ_OK, 1 when the residuals' covariance does not decay within
  * P/4 columns (a larger torus may do), 2 when the plan would need more
  * than max_mem bytes (> 0; why in e), or an error. */
 int grf_lk_new(grf_lk **out, const grf_kernel *k, double hx, double hy,
-    size_t ny, size_t P, size_t n, const double *tx, const double *ty,
-    int threads, double max_mem, rq_err *e);
+    size_t ny, size_t reach, size_t P, size_t n, const double *tx,
+    const double *ty, int threads, double max_mem, rq_err *e);
 void grf_lk_free(grf_lk *lk);
 
 /* W = P/2: datum d reads columns floor(tx_d) - W + 1 .. floor(tx_d) + W

@@ -183,7 +183,7 @@ struct grf_sampler {
 	 * data's (lattice_lk) */
 	grf_lk *lk;
 	char lkstr[160];      /* grf_lk_describe */
-	int lkfft;            /* the draw's kriging by FFT (setup_lk_kriging) */
+	int lkfft;            /* the draw's kriging by FFT (setup_lk_plan) */
 	double *lkmean;       /* ... its mean part K_GD alpha, nf */
 	double *tx, *ty;      /* n: datum in lattice cells from node 0 */
 	size_t nyd;           /* the data's distinct rows */
@@ -976,8 +976,9 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 	s->bridge = 0;
 	if (lattice_set(s, msg, msglen))
 		return 1;
-	L = grf_lk_reach(&s->k, s->ldx, LK_REACH_MAX);
-	if (L == 0) {
+	/* the first lag at which the kernel is below the tolerance */
+	L = reach_at(&s->k, 0, s->ldx, GRF_LK_IMAGE_TOL, LK_REACH_MAX) + 1;
+	if (L > LK_REACH_MAX) {
 		snprintf(msg, msglen, "the data are off the grid lattice and the "
 		    "kernel's reach along x is beyond %zu lattice columns",
 		    LK_REACH_MAX);
@@ -1009,11 +1010,11 @@ lattice_lk(grf_sampler *s, char *msg, size_t msglen, rq_err *e)
 		tx[i] = (s->xd[2 * i] - s->g.x0) / s->ldx;
 		ty[i] = (s->xd[2 * i + 1] - s->g.y0) / s->ldy - (double)ylo;
 	}
-	/* --mean and --std alone draw nothing: the lattice is the grid's */
-	for (P0 = P = fft_size(2 * L + 2); s->o.draws;
-	    P = fft_size(2 * P)) {
+	/* --mean and --std alone draw nothing: no plan, the grid's lattice */
+	P0 = P = fft_size(2 * L + 2);
+	for (; s->o.draws; P = fft_size(2 * P)) {
 		rc = grf_lk_new(&s->lk, &s->k, s->ldx, s->ldy, (size_t)(yhi -
-		    ylo + 1), P, s->n, tx, ty, s->o.threads, s->o.max_mem, e);
+		    ylo + 1), L, P, s->n, tx, ty, s->o.threads, s->o.max_mem, e);
 		if (rc != 1 || P >= LK_TORUS_GROW * P0)
 			break;
 	}
@@ -2251,7 +2252,9 @@ xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
 	}
 }
 
-/* lk: the draw's kriging correction K_GD b by FFT.  With b = alpha + b'
+/* lk: the plan's bound (grf_lk_bound; 2 when above GRF_COND_TOL), its
+ * memory, the direct kriging sum's reach, and the draw's kriging
+ * correction K_GD b by FFT.  With b = alpha + b'
  * (b' = -(K_DD + nugget I)^-1 (f_D + eps), the realization's part), the
  * mean's part K_GD alpha is summed once, exactly (krige_direct), into
  * s->lkmean, and K_GD b' is K_LL W b' by spreading b' with the kriging
@@ -2263,11 +2266,16 @@ xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
  * GRF_COND_TOL / 10 (A's smallest eigenvalue at least the nugget and
  * jitter, less round-off), else the direct sum per realization. */
 static int
-setup_lk_kriging(grf_sampler *s, rq_err *e)
+setup_lk_plan(grf_sampler *s, rq_err *e)
 {
 	double lmin = s->m->nugget + s->jitter_d - (double)s->n * 1e-15 *
 	    s->k.sigma2, beta = grf_lk_cross(s->lk), e2, *tmp;
 
+	s->bound = grf_lk_bound(s->lk);
+	s->mem += grf_lk_mem(s->lk);
+	setup_reach(s);
+	if (s->bound > GRF_COND_TOL)
+		return 2;
 	if (!(lmin > 0))
 		return RQ_OK;
 	e2 = beta * beta * s->k.sigma2 * (double)s->n / lmin;
@@ -2314,15 +2322,7 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 	s->xf = !s->sep && s->dim == 2 && (!s->off || s->lk) && s->cny > 1;
 	if (s->xf) {
 		rc = setup_xf(s, di, dj, e);
-		if (rc == RQ_OK && s->lk) {
-			s->bound = grf_lk_bound(s->lk);
-			s->mem += grf_lk_mem(s->lk);
-			setup_reach(s);
-			if (s->bound > GRF_COND_TOL)
-				return 2;
-			rc = setup_lk_kriging(s, e);
-		}
-		return rc;
+		return rc == RQ_OK && s->lk ? setup_lk_plan(s, e) : rc;
 	}
 	/* an interpolated axis needs the reach even beyond the lattice */
 	Lx = kernel_reach(s, 0, s->interp[0] ? REACH_MAX : s->cnx);
@@ -2399,20 +2399,17 @@ setup_fft(grf_sampler *s, const long *di, const long *dj, rq_err *e)
 			*l = *l > 0 ? sqrt(*l) / s->Mnorm : 0;
 		}
 	s->mem = fft_mem(s, mx, my);
-	if (s->off) {
+	if (s->lk) {
+		if ((rc = setup_lk_plan(s, e)))
+			return rc;
+	} else if (s->off) {
 		/* the interpolant's bound at the chosen circle */
 		double ex = s->interp[0] ? axis_bound(s, 0, mx, s->cnx - 1) : 0;
 		double ey = s->interp[1] ? axis_bound(s, 1, my, s->cny - 1) : 0;
 		s->bound = ex + ey + s->err_rows * (1 + ex);
-		if (s->lk) {
-			s->bound = grf_lk_bound(s->lk);
-			s->mem += grf_lk_mem(s->lk);
-		}
 		setup_reach(s);
 		if (s->bound > GRF_COND_TOL)
 			return 2;
-		if (s->lk && (rc = setup_lk_kriging(s, e)))
-			return rc;
 	} else if (s->n) {
 		s->dnode = malloc(s->n * sizeof *s->dnode);
 		if (!s->dnode)
