@@ -8,6 +8,28 @@
 . "$RQ_TOP/tests/cli/lib.sh"
 S=grf-sample
 R=road-to-rgr
+# splits DESC N ARGS...: grf-sample ARGS -n N = N calls --index 0..N-1
+# -n 1 = -n N -j 2, byte for byte (the -n N frames left in split.rgrd)
+splits() {
+	sd=$1 sn=$2; shift 2
+	$S "$@" -n "$sn" -o split.rgrd
+	: > split1.rgrd
+	si=0
+	while [ $si -lt "$sn" ]; do
+		$S "$@" -n 1 --index $si >> split1.rgrd
+		si=$((si + 1))
+	done
+	$S "$@" -n "$sn" -j 2 -o splitj.rgrd
+	check "$sd: -n $sn = --index 0..$((sn - 1)) = -j 2, byte for byte" sh -c "cmp -s split.rgrd split1.rgrd && cmp -s split.rgrd splitj.rgrd"
+}
+# same_mean DESC A B ARGS...: --mean by method A (auto when empty) = by
+# method B at every node, to float precision
+same_mean() {
+	sd=$1 sa=$2 sb=$3; shift 3
+	$S "$@" --mean ${sa:+--method $sa} | $R -f xyz | grep -v '^#' > mean.a.csv
+	$S "$@" --mean --method "$sb" | $R -f xyz | grep -v '^#' > mean.b.csv
+	check "$sd: --mean (${sa:-fft}) = --mean ($sb) to float precision (2e-7 relative)" sh -c "paste -d, mean.a.csv mean.b.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+}
 
 # a 2-D se model with a constant mean and six data on the 0.1 m lattice
 cat > se.grf <<'EOF'
@@ -62,22 +84,16 @@ done
 # the grid) and conditional (the data widen the lattice across y)
 L="-R 0/30/-0.5/0.5 -I 0.02/0.05"
 for p in --prior ""; do
-	$S -m se.grf $L $p -n 4 -s 5 -o long4.rgrd
-	: > long1.rgrd
-	for i in 0 1 2 3; do $S -m se.grf $L $p -n 1 --index $i -s 5 >> long1.rgrd; done
-	$S -m se.grf $L $p -n 4 -s 5 -j 2 -o longj.rgrd
-	check "long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s long4.rgrd long1.rgrd && cmp -s long4.rgrd longj.rgrd"
+	splits "long road ${p:-conditional}" 4 -m se.grf $L $p -s 5
+	cp split.rgrd long4.rgrd
 done
 # the same road with matern52, whose 2-D embedding is not separable: a
 # cross-track circle per x frequency, its padding noise drawn in the
 # frequency domain (counters from 6 * 2^48)
 sed -e 's/kernel = se/kernel = matern52/' se.grf > m52.grf
 for p in --prior ""; do
-	$S -m m52.grf $L $p -n 4 -s 5 -o m4.rgrd
-	: > m1.rgrd
-	for i in 0 1 2 3; do $S -m m52.grf $L $p -n 1 --index $i -s 5 >> m1.rgrd; done
-	$S -m m52.grf $L $p -n 4 -s 5 -j 2 -o mj.rgrd
-	check "matern52 long road ${p:-conditional}: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s m4.rgrd m1.rgrd && cmp -s m4.rgrd mj.rgrd"
+	splits "matern52 long road ${p:-conditional}" 4 -m m52.grf $L $p -s 5
+	cp split.rgrd m4.rgrd
 done
 check "matern52: embedding = mx x a..b, a circle per x frequency" sh -c "$R -f xyz m4.rgrd | grep -Eq '^# embedding = [0-9]+ x [0-9]+[.][.][0-9]+ \(a cross-track circle per x frequency'"
 check "long road: embedding 1680 x 21 along x (1501 nodes + a reach of 129, FFTW-fast; not 3000)" sh -c "$R -f xyz long4.rgrd | grep -q '^# embedding = 1680 x 21\$'"
@@ -88,50 +104,27 @@ sed -e 's/^0.2,0,0.61/0.25,0,0.61/' se.grf > half.grf
 H="-R 0/2/-0.3/0.3 -I 0.1/0.06"   # 21 x 11 nodes
 $S -v -m half.grf $H -o /dev/null 2> vh.txt
 check "refined: -v says fft with the data on the lattice refined 2 x 3" grep -q 'method fft (fft: stationary se kernel with the data on the lattice refined 2 x 3, circulant embedding' vh.txt
-$S -m half.grf $H -n 4 -s 6 -o h4.rgrd
-: > h1.rgrd
-for i in 0 1 2 3; do $S -m half.grf $H -n 1 --index $i -s 6 >> h1.rgrd; done
-$S -m half.grf $H -n 4 -s 6 -j 2 -o hj.rgrd
-check "refined: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s h4.rgrd h1.rgrd && cmp -s h4.rgrd hj.rgrd"
-check "refined: metadata lattice_refinement = 2 x 3" sh -c "$R -f xyz h4.rgrd | grep -q '^# lattice_refinement = 2 x 3\$'"
-$S -m half.grf $H --mean | $R -f xyz | grep -v '^#' > hmf.csv
-$S -m half.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > hmd.csv
-check "refined: --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, hmf.csv hmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
+splits "refined" 4 -m half.grf $H -s 6
+check "refined: metadata lattice_refinement = 2 x 3" sh -c "$R -f xyz split.rgrd | grep -q '^# lattice_refinement = 2 x 3\$'"
+same_mean "refined" "" dense -m half.grf $H
 check "data every 10 cm, grid at 4 cm: fft refined 2 x 1" sh -c "$S -v -m se.grf -R 0/2/-0.3/0.3 -I 0.04/0.05 -o /dev/null 2>&1 | grep -q 'with the data on the lattice refined 2 x 1,'"
 sed -e 's/^0.2,0,0.61/0.2058823529411765,0,0.61/' se.grf > scat.grf   # 0.2 + dx/17
 check "a datum at 1/17 of a cell: auto is fft off the lattice, with its error bound" sh -c "$S -v -m scat.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary se kernel with the data off the lattice (the draw.s interpolant, error bound'"
 check "... and the frame records conditioning_error_bound" sh -c "$S -m scat.grf $H | $R -f xyz | grep -q '^# conditioning_error_bound = covariance .* sigma2, mean .* sigma'"
-$S -m scat.grf $H --mean | $R -f xyz | grep -v '^#' > smf.csv
-$S -m scat.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > smd.csv
-check "... its --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, smf.csv smd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
-$S -m scat.grf $H -n 4 -s 6 -o s4.rgrd
-: > s1.rgrd
-for i in 0 1 2 3; do $S -m scat.grf $H -n 1 --index $i -s 6 >> s1.rgrd; done
-$S -m scat.grf $H -n 4 -s 6 -j 2 -o sj.rgrd
-check "off the lattice: -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s s4.rgrd s1.rgrd && cmp -s s4.rgrd sj.rgrd"
+same_mean "se off the lattice" "" dense -m scat.grf $H
+splits "se off the lattice" 4 -m scat.grf $H -s 6
 sed -e 's/kernel = se/kernel = ou/' scat.grf > scatou.grf
 check "ou off the lattice, --method fft: x by the kernel's Markov bridge, exact" sh -c "$S -v -m scatou.grf $H --method fft -o /dev/null 2>&1 | grep -q 'data off the lattice (the kernel.s Markov bridge along x, exact, error bound'"
-$S -m scatou.grf $H --mean --method fft | $R -f xyz | grep -v '^#' > omf.csv
-$S -m scatou.grf $H --mean --method stream | $R -f xyz | grep -v '^#' > oms.csv
-check "... its --mean (fft) = --mean (stream) to float precision (2e-7 relative)" sh -c "paste -d, omf.csv oms.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
-$S -m scatou.grf $H --method fft -n 3 -s 6 -o o3.rgrd
-: > o1.rgrd
-for i in 0 1 2; do $S -m scatou.grf $H --method fft -n 1 --index $i -s 6 >> o1.rgrd; done
-check "... -n 3 = --index 0..2, byte for byte" cmp -s o3.rgrd o1.rgrd
+same_mean "ou off the lattice" fft stream -m scatou.grf $H
+splits "ou off the lattice, --method fft" 3 -m scatou.grf $H --method fft -s 6
 check "ou off the lattice: auto is stream" sh -c "$S -v -m scatou.grf $H -o /dev/null 2>&1 | grep -q 'method stream'"
 # a 2-D Euclidean Matern off the lattice: the interpolant's spectral
 # tail falls too slowly, the lattice's kriging plus its exact residual
 # takes it (counters from 8 * 2^48)
 sed -e 's/kernel = se/kernel = matern32/' scat.grf > scatm.grf
 check "matern32 off the lattice: auto is fft by the lattice's kriging, with its bound" sh -c "$S -v -m scatm.grf $H -o /dev/null 2>&1 | grep -q 'method fft (fft: stationary matern32 kernel with the data off the lattice (the lattice.s kriging at the data plus its exact residual: [0-9]* position classes, .* error bound'"
-$S -m scatm.grf $H --mean | $R -f xyz | grep -v '^#' > mmf.csv
-$S -m scatm.grf $H --mean --method dense | $R -f xyz | grep -v '^#' > mmd.csv
-check "... its --mean (fft) = --mean (dense) to float precision (2e-7 relative)" sh -c "paste -d, mmf.csv mmd.csv | awk -F, 'NR > 1 { d = \$3 - \$6; if (d < 0) d = -d; if (d > 2e-7 * (\$6 < 0 ? -\$6 : \$6) + 1e-12) bad++ } END { exit bad || NR < 200 }'"
-$S -m scatm.grf $H -n 4 -s 6 -o mm4.rgrd
-: > mm1.rgrd
-for i in 0 1 2 3; do $S -m scatm.grf $H -n 1 --index $i -s 6 >> mm1.rgrd; done
-$S -m scatm.grf $H -n 4 -s 6 -j 2 -o mmj.rgrd
-check "... -n 4 = --index 0..3 = -j 2, byte for byte" sh -c "cmp -s mm4.rgrd mm1.rgrd && cmp -s mm4.rgrd mmj.rgrd"
+same_mean "matern32 off the lattice" "" dense -m scatm.grf $H
+splits "matern32 off the lattice" 4 -m scatm.grf $H -s 6
 # ... on real data: the shipped Belgian block measured on the paper's
 # layout (0.0762 m x 1.2192 m, off the 2 cm x 5 cm lattice), its matern32
 # fit; 200 draws against --mean and --std at all 4949 nodes: the draws'
