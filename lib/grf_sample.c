@@ -2263,19 +2263,54 @@ xf_apply(const grf_sampler *s, ws *w, int power, uint64_t seed,
  * covariance by E A^-1 E^T alone (A = K_DD + nugget I; the cross terms
  * cancel, Cov(f_G, b') = -K_GD A^-1): at most beta^2 sigma2 n /
  * lambda_min(A), added to s->bound.  Taken when that is within
- * GRF_COND_TOL / 10 (A's smallest eigenvalue at least the nugget and
- * jitter, less round-off), else the direct sum per realization. */
+ * GRF_COND_TOL / 10 (lambda_min(A) at least the nugget and jitter, or
+ * computed when they are too small, less round-off), else the direct
+ * sum per realization. */
+#define LK_LMIN_MAXN 4000   /* data_lmin's n at most (O(n^3)) */
+static double
+data_lmin(const grf_sampler *s)
+{
+	size_t n = s->n, i, j;
+	double *Lc = calloc(n * n, sizeof *Lc), *A = malloc(n * n * sizeof *A);
+	double w[1] = { 0 };
+	lapack_int m = 0, sup[2];
+
+	if (Lc && A) {
+		for (j = 0; j < n; j++)     /* the factor's lower triangle */
+			for (i = j; i < n; i++)
+				Lc[i + j * n] = s->Ld[i + j * n];
+		cblas_dsyrk(CblasColMajor, CblasLower, CblasNoTrans, (int)n,
+		    (int)n, 1.0, Lc, (int)n, 0.0, A, (int)n);
+		if (LAPACKE_dsyevr(LAPACK_COL_MAJOR, 'N', 'I', 'L',
+		    (lapack_int)n, A, (lapack_int)n, 0, 0, 1, 1, 0, &m, w, NULL,
+		    1, sup) != 0 || m != 1)
+			w[0] = 0;
+	}
+	free(Lc);
+	free(A);
+	return w[0];
+}
+
 static int
 setup_lk_plan(grf_sampler *s, rq_err *e)
 {
-	double lmin = s->m->nugget + s->jitter_d - (double)s->n * 1e-15 *
-	    s->k.sigma2, beta = grf_lk_cross(s->lk), e2, *tmp;
+	double lmin = s->m->nugget + s->jitter_d, beta = grf_lk_cross(s->lk);
+	double eps = (double)s->n * 1e-15 * s->k.sigma2, e2, *tmp;
 
 	s->bound = grf_lk_bound(s->lk);
 	s->mem += grf_lk_mem(s->lk);
 	setup_reach(s);
 	if (s->bound > GRF_COND_TOL)
 		return 2;
+	/* A's smallest eigenvalue: the nugget and jitter bound it below;
+	 * where that is too small (a nugget at its floor), A's own */
+	if (beta * beta * s->k.sigma2 * (double)s->n > GRF_COND_TOL / 10 *
+	    (lmin - eps) && s->n <= LK_LMIN_MAXN) {
+		double l2 = data_lmin(s);
+		if (l2 > lmin)
+			lmin = l2;
+	}
+	lmin -= eps;   /* less the round-off */
 	if (!(lmin > 0))
 		return RQ_OK;
 	e2 = beta * beta * s->k.sigma2 * (double)s->n / lmin;

@@ -1115,6 +1115,30 @@ test_offlattice(void)
 			test_mc(what, &m, &g, c[k].meth, 0);
 		grf_model_free(&m);
 	}
+	/* no nugget: the lattice kriging's correction by FFT bounds its
+	 * error with the data covariance's own smallest eigenvalue */
+	{
+		static const char what[] = "fft 2-D matern32, scattered and "
+		    "outside, no nugget";
+		grf_model m;
+		grf_grid g;
+		grf_sampler *s;
+
+		model_off2(&m, GRF_M32, &g, 0);
+		m.nugget = 0;
+		if (new_sampler(&s, &m, &g, GRF_METHOD_FFT, 0, 1) == RQ_OK) {
+			check_bound(s, what);
+			OK(strstr(grf_sampler_reason(s), "the correction by FFT") !=
+			    NULL, "%s: the correction by FFT (%s)", what,
+			    grf_sampler_reason(s));
+			check_splits(s, &g, what);
+			grf_sampler_free(s);
+		} else
+			OK(0, "%s: set-up", what);
+		test_mean_reference(what, &m, &g, GRF_METHOD_FFT);
+		test_mc(what, &m, &g, GRF_METHOD_FFT, 0);
+		grf_model_free(&m);
+	}
 }
 
 /* fft on a 2-D embedding that is not separable (matern12, 32, 52 and
