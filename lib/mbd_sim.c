@@ -26,14 +26,17 @@
 /* Output times k dt within this fraction of dt of t_end count as t_end. */
 #define MBD_TOUT_SLACK 1e-9
 /* Newton's convergence test: the estimated error of the iterate below
- * this fraction of the local error tolerance (IDA's default 0.33).  The
- * multipliers are judged by this test alone (IDASetSuppressAlg): with
- * the turned Jacobian (below) Newton often stops after one iteration,
- * and at 0.33 the slider-crank's reaction torque lost its power balance
- * (1.8e-4 of the peak power against 4e-5, the check's own truncation
- * error); at 0.1 it is back, with fewer residuals and Jacobians there
- * and 2% more work on the vehicle. */
-#define MBD_NEWTON_COEF 0.1
+ * this fraction of the local error tolerance (IDASetNonlinConvCoef,
+ * IDA's default 0.33).  The multipliers are judged by this test alone
+ * (IDASetSuppressAlg).  It was 0.1 while the slider-crank's reaction
+ * torque lost its power balance at 0.33 (1.8e-4 of the peak power);
+ * with the engine as it is now the balance is 3.9e-5 at 0.33 and
+ * 6.5e-5 at 0.1 (the check's own truncation error 4e-5), and on the
+ * vehicle over the Belgian block 0.1 -> 0.33 gives 2041 -> 2311 steps
+ * but 3779 -> 3385 residuals and solves, 37 -> 27 Jacobians, -8 % CPU,
+ * the LCA loads against tolerances / 100 0.30 -> 0.36 % (smooth road
+ * 0.63 -> 0.62 %; BENCHMARKS.md). */
+#define MBD_NEWTON_COEF 0.33
 
 /* A new Jacobian when cj = alpha_0 / h has changed by more than this
  * fraction since the last one (IDASetDeltaCjLSetup; IDA's default

@@ -271,26 +271,34 @@ check "rates.ini and const.ini: two rates and one map per axle" sh -c \
      [ \$(grep -c '^shock.map.force = -1' const.ini) = 2 ] && [ \$(grep -c '^shock.rebound' const.ini) = 0 ]"
 
 # the rates' shock: its corner at zero velocity rounded (mbd-vehicle(5)
-# shock.round): its force against the rate of its length (central
-# differences at 0.2 ms) follows (cr + cc)/2 v + (cr - cc)/2 v tanh(v /
-# 0.05), not the two lines (which differ from it by up to 70 N)
+# shock.round): its force against the rate of its length (the element's
+# own fl_shock.vel at the row's state) follows (cr + cc)/2 v + (cr - cc)/2
+# v tanh(v / 0.05) to the curve's tabulation (about 1 N), not the two
+# lines (which differ from it by up to 70 N).  The central differences of
+# the length (0.2 ms) agree with that rate to 1e-3 m/s: positions and
+# velocities are one solution, to Newton's accepted error over a step
+# (its coefficient 0.33 times the tolerance, divided by h ~ 0.5 ms: 7.6e-4
+# m/s measured; 3.1e-4 at a coefficient of 0.1)
 mbd-run -V rates.ini -r sym.rgrd --start 0 -t 0.6 --dt-out 0.0002 \
-    -c 'fl_shock_f,fl_shock_length' -o shock-rates.csv
+    -c 'fl_shock_f,fl_shock_length,fl_shock.vel' -o shock-rates.csv
 r=$(py "
-d = rd('shock-rates.csv'); t, f, L = d['t'], d['fl_shock_f'], d['fl_shock_length']
+d = rd('shock-rates.csv'); t, f, L, V = d['t'], d['fl_shock_f'], d['fl_shock_length'], d['fl_shock.vel']
 cc, cr, w = 12521.5641, 22460.0083, 0.05
-a = b = 0; n = 0
+a = b = c = 0; n = 0
 for i in range(1, len(t) - 1):
-    v = (L[i + 1] - L[i - 1]) / (t[i + 1] - t[i - 1])
+    v = V[i]
+    c = max(c, abs((L[i + 1] - L[i - 1]) / (t[i + 1] - t[i - 1]) - v))
     if abs(v) > 0.2:
         continue
     n += 1
     a = max(a, abs(f[i] - (0.5 * (cr + cc) * v + 0.5 * (cr - cc) * v * math.tanh(v / w))))
     b = max(b, abs(f[i] - (cr if v > 0 else cc) * v))
-print('%.3g %.3g %d' % (a, b, n))")
+print('%.3g %.3g %d %.3g' % (a, b, n, c))")
 set -- $r
-check "shock rates: force = the rounded curve within 10 N ($1 N over $3 rows below 0.2 m/s; the two lines: $2 N)" \
-    py "exit(0 if $1 < 10 and $2 > 30 and $3 > 100 else 1)"
+check "shock rates: force = the rounded curve within 3 N ($1 N over $3 rows below 0.2 m/s; the two lines: $2 N)" \
+    py "exit(0 if $1 < 3 and $2 > 30 and $3 > 100 else 1)"
+check "shock rates: the length's central differences = its rate within 1e-3 m/s ($4)" \
+    py "exit(0 if $4 < 1e-3 else 1)"
 
 # a map constant in the length is the rate curve it equals: with the
 # corners unrounded (shock.round 0: both piecewise linear in the rate)

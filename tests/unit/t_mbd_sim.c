@@ -186,9 +186,13 @@ test_vatol(void)
 		worst = fmax(worst, fabs(r2.v[k][0] - sl * cos(0.3)));
 		worst = fmax(worst, fabs(r2.v[k][1] + sl * sin(0.3)));
 	}
-	OK(r2.st.steps <= r0.st.steps && worst < 1e-6, "velocity_atol_scale = "
-	    "1e4: %ld steps (default %ld), still within 1e-6 m (%.2g)",
-	    r2.st.steps, r0.st.steps, worst);
+	/* the work (residuals, one per Newton iteration and solve), not the
+	 * steps: at IDA's Newton coefficient a looser tolerance may take a
+	 * few more steps, each converging in fewer iterations */
+	OK(r2.st.res_evals <= r0.st.res_evals && worst < 1e-6,
+	    "velocity_atol_scale = 1e4: %ld residuals in %ld steps (default "
+	    "%ld in %ld), still within 1e-6 m (%.2g)", r2.st.res_evals,
+	    r2.st.steps, r0.st.res_evals, r0.st.steps, worst);
 }
 
 static const char cyl[] =
