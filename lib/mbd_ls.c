@@ -55,12 +55,17 @@
  * strict upper part by rows (columns ascending), U's diagonal apart.  A
  * solve is then two sweeps of dot products gathered in a register
  * instead of KLU's column sweeps scattered through memory; every entry
- * of the solution takes the same subtractions in the same order, so the
- * bits are KLU's. */
+ * of the solution takes the same subtractions in the same order as in
+ * KLU.  The divisions are multiplications by reciprocals made once per
+ * set-up (Udi, and Sb = R / Rs: the equilibrations of both sides in one
+ * factor): U's diagonal divides on the back substitution's critical
+ * path, each row waiting for the one before (the solution moves by an
+ * ulp or so from KLU's bits). */
 typedef struct ls_lu {
 	long cap_l, cap_u, cap_r;
 	SuiteSparse_long *Lp, *Li, *Up, *Ui, *P, *Q, *Rp, *Ri, *cnt;
 	double *Lx, *Ux, *Ud, *Rs, *Rx, *y;
+	double *Udi, *Sb;   /* 1 / Ud; R[P[k]] / Rs[k] */
 	/* the rows for the solve: 32-bit column indices (half the index
 	 * traffic; n < 2^31 checked), U's rows reversed so that both sweeps
 	 * run forwards through memory in the order KLU subtracts */
@@ -385,6 +390,8 @@ lu_extract(ls_content *c)
 		f->Ud = malloc((size_t)n * sizeof *f->Ud);
 		f->Rs = malloc((size_t)n * sizeof *f->Rs);
 		f->y = malloc((size_t)n * sizeof *f->y);
+		f->Udi = malloc((size_t)n * sizeof *f->Udi);
+		f->Sb = malloc((size_t)n * sizeof *f->Sb);
 		f->Rp = malloc((size_t)(n + 1) * sizeof *f->Rp);
 		f->cnt = malloc((size_t)(n + 1) * sizeof *f->cnt);
 		f->rLp = malloc((size_t)(n + 1) * sizeof *f->rLp);
@@ -397,6 +404,7 @@ lu_extract(ls_content *c)
 		f->sQ = malloc((size_t)n * sizeof *f->sQ);
 	}
 	if (!f->Lp || !f->Up || !f->P || !f->Q || !f->Ud || !f->Rs || !f->y ||
+	    !f->Udi || !f->Sb ||
 	    !f->Rp || !f->cnt || !f->rLp || !f->rUp || !f->sLp || !f->sUp ||
 	    !f->rP || !f->rQ || !f->sP || !f->sQ)
 		return;
@@ -422,6 +430,10 @@ lu_extract(ls_content *c)
 			f->Ux[t] = f->rUx[q];
 		else
 			f->Ud[-1 - t] = f->rUx[q];
+	}
+	for (q = 0; q < n; q++) {
+		f->Udi[q] = 1 / f->Ud[q];
+		f->Sb[q] = c->R[f->P[q]] / f->Rs[q];
 	}
 	f->ok = 1;
 }
@@ -654,15 +666,14 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 	}
 	rc = 0;
 	if (c->sparse && c->lu.ok) {
-		/* x = C Q U^-1 L^-1 P Rs^-1 R b, as KLU's solve does it */
+		/* x = C Q U^-1 L^-1 P Rs^-1 R b, as KLU's solve does it (the
+		 * divisions by reciprocals) */
 		const ls_lu *f = &c->lu;
 		double *y = f->y;
 		long k, p;
 
-		for (k = 0; k < c->n; k++) {
-			i = f->P[k];
-			y[k] = c->R[i] * bd[i] / f->Rs[k];
-		}
+		for (k = 0; k < c->n; k++)
+			y[k] = f->Sb[k] * bd[f->P[k]];
 		for (k = 0; k < c->n; k++) {
 			p = f->Lp[k];
 			y[k] = row_sub(y[k], f->Lx + p, f->li + p, y,
@@ -671,7 +682,7 @@ ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
 		for (k = c->n - 1; k >= 0; k--) {
 			p = f->Up[k];
 			y[k] = row_sub(y[k], f->Ux + p, f->ui + p, y,
-			    f->Up[k + 1] - p) / f->Ud[k];
+			    f->Up[k + 1] - p) * f->Udi[k];
 		}
 		for (k = 0; k < c->n; k++)
 			xd[f->Q[k]] = y[k] * c->C[f->Q[k]];
@@ -732,6 +743,8 @@ ls_free(SUNLinearSolver S)
 		free(c->lu.Q);
 		free(c->lu.Rs);
 		free(c->lu.y);
+		free(c->lu.Udi);
+		free(c->lu.Sb);
 		free(c->lu.Rp);
 		free(c->lu.Ri);
 		free(c->lu.Rx);
