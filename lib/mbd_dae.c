@@ -888,9 +888,7 @@ mbd_dae_prune_user(mbd_dae *d, double t, const double *y, const double *yp,
 		drop[k] = d->keep[k] == KEEP_PRUNE && w[k] == 0;
 	compact(d, drop, map);
 	free(d->color);
-	d->color = NULL;
-	if (color_columns(d) != 0)
-		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
+	d->color = NULL;        /* coloured again when first needed */
 out:
 	free(v);
 	free(w);
@@ -997,8 +995,6 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	perm = NULL;
 	if (prune(d, y, yp) != 0)
 		goto oom;
-	if (color_columns(d) != 0)
-		goto oom;
 	free(y);
 	free(yp);
 	*out = d;
@@ -1036,10 +1032,19 @@ mbd_dae_free(mbd_dae *d)
 	free(d);
 }
 
-int
-mbd_dae_ncolors(const mbd_dae *d)
+/* The colouring on first use (only the finite-difference Jacobian
+ * needs it: Sigma over rows of their entries squared, 10 M instructions
+ * on the vehicle, made three times at every start-up before). */
+static int
+colors(mbd_dae *d)
 {
-	return d->ncolor;
+	return d->color || color_columns(d) == 0 ? 0 : -1;
+}
+
+int
+mbd_dae_ncolors(mbd_dae *d)
+{
+	return colors(d) == 0 ? d->ncolor : -1;
 }
 
 int
@@ -1050,6 +1055,8 @@ mbd_dae_jac_fd_csc(mbd_dae *d, double t, double cj, const double *y,
 	long j, k, n = d->n;
 	int c, rc = 0;
 
+	if (colors(d) != 0)
+		return -1;
 	memcpy(d->yw, y, (size_t)n * sizeof *y);
 	memcpy(d->ypw, yp, (size_t)n * sizeof *yp);
 	for (c = 0; c < d->ncolor; c++) {

@@ -308,7 +308,7 @@ int mbd_dae_jac_csc(mbd_dae *d, double t, double cj, const double *y,
 int mbd_dae_jac_fd_csc(mbd_dae *d, double t, double cj, const double *y,
     const double *yp, const double *F0, const double *inc, double *vals,
     long *nres);
-int mbd_dae_ncolors(const mbd_dae *d);
+int mbd_dae_ncolors(mbd_dae *d);   /* -1 out of memory */
 
 /* Drops the entries of the multi-body user elements' blocks that are
  * zero at the state (t, y, yp) and at a state near it (the
