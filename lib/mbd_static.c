@@ -14,10 +14,13 @@
  * along and across the road and in yaw, which the road cannot hold
  * without the tread forces of rolling, and each wheel's spin): in their
  * place each Newton step holds those coordinates (dr = 0, or no turn
- * about the body's axis), so the square system is solved by LU with
- * partial pivoting after row and column equilibration.
+ * about the body's axis), so the square system is solved by sparse LU
+ * (KLU) after row and column equilibration.
  * The Jacobian is the DAE's own dF/dy (cj = 0; the user elements' blocks
- * by finite differences), dense: a few hundred unknowns.  The steps are
+ * by finite differences) on its sparse pattern, the square system's
+ * rows and columns picked out of it once, factorised by KLU (a few
+ * hundred unknowns: the dense LU and its n x n Jacobian had been a
+ * third of a vehicle run's start-up).  The steps are
  * capped and halved until the residual falls (a damped Newton method;
  * Dennis & Schnabel, Numerical Methods for Unconstrained Optimization
  * and Nonlinear Equations, 1983, sec. 6.3): a vehicle's estimated pose on
@@ -28,6 +31,8 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+
+#include <klu.h>
 
 /* Newton stops when the force rows are below this fraction of the
  * weight, the position constraints below MBD_STATIC_PHI (m) and the
@@ -45,80 +50,35 @@
  * tire's contact on block edges is not smooth to the last bits). */
 #define MBD_STATIC_FLOOR 1e4
 
-/* Scales the rows of the m x n column-major A (and b) to a largest entry
- * of 1, then its columns likewise (cs[j]: x_j = cs[j] z_j): forces of
- * 7e7 N/m bushings, constraints in metres and multipliers in newtons
- * differ by 1e9, beyond the row-dependence test of mbd_ic_lsq. */
+/* Scales the rows of the n x n CSC matrix (Ap, Ai, Ax) (and b) to a
+ * largest entry of 1, then its columns likewise (cs[j]: x_j = cs[j]
+ * z_j): forces of 7e7 N/m bushings, constraints in metres and
+ * multipliers in newtons differ by 1e9, beyond the row-dependence test
+ * of mbd_ic_lsq.  rmax: n of work. */
 static void
-equilibrate(int m, int n, double *A, double *b, double *cs)
+equilibrate(long n, const SuiteSparse_long *Ap, const SuiteSparse_long *Ai,
+    double *Ax, double *b, double *cs, double *rmax)
 {
-	int i, j;
+	long i, j, k;
 
-	for (i = 0; i < m; i++) {
-		double r = 0;
-		for (j = 0; j < n; j++)
-			r = fmax(r, fabs(A[(size_t)j * m + i]));
-		if (r > 0) {
-			for (j = 0; j < n; j++)
-				A[(size_t)j * m + i] /= r;
-			b[i] /= r;
-		}
-	}
+	for (i = 0; i < n; i++)
+		rmax[i] = 0;
+	for (k = 0; k < (long)Ap[n]; k++)
+		rmax[Ai[k]] = fmax(rmax[Ai[k]], fabs(Ax[k]));
+	for (k = 0; k < (long)Ap[n]; k++)
+		if (rmax[Ai[k]] > 0)
+			Ax[k] /= rmax[Ai[k]];
+	for (i = 0; i < n; i++)
+		if (rmax[i] > 0)
+			b[i] /= rmax[i];
 	for (j = 0; j < n; j++) {
 		double c = 0;
-		for (i = 0; i < m; i++)
-			c = fmax(c, fabs(A[(size_t)j * m + i]));
+		for (k = (long)Ap[j]; k < (long)Ap[j + 1]; k++)
+			c = fmax(c, fabs(Ax[k]));
 		cs[j] = c > 0 ? 1 / c : 1;
-		for (i = 0; i < m; i++)
-			A[(size_t)j * m + i] *= cs[j];
+		for (k = (long)Ap[j]; k < (long)Ap[j + 1]; k++)
+			Ax[k] *= cs[j];
 	}
-}
-
-/* Solves A x = b in place (x into b) by Gaussian elimination with
- * partial pivoting, A n x n column-major (overwritten).  -1 when a pivot
- * is zero. */
-static int
-lu_solve(int n, double *A, double *b)
-{
-	int i, j, k;
-
-	for (k = 0; k < n; k++) {
-		int piv = k;
-		double *ck = A + (size_t)k * n;
-		for (i = k + 1; i < n; i++)
-			if (fabs(ck[i]) > fabs(ck[piv]))
-				piv = i;
-		if (ck[piv] == 0)
-			return -1;
-		if (piv != k) {
-			double t;
-			for (j = k; j < n; j++) {
-				double *cj = A + (size_t)j * n;
-				t = cj[k];
-				cj[k] = cj[piv];
-				cj[piv] = t;
-			}
-			t = b[k];
-			b[k] = b[piv];
-			b[piv] = t;
-		}
-		for (i = k + 1; i < n; i++)
-			ck[i] /= ck[k];
-		for (j = k + 1; j < n; j++) {
-			double *cj = A + (size_t)j * n, f = cj[k];
-			if (f != 0)
-				for (i = k + 1; i < n; i++)
-					cj[i] -= f * ck[i];
-		}
-		for (i = k + 1; i < n; i++)
-			b[i] -= ck[i] * b[k];
-	}
-	for (k = n - 1; k >= 0; k--) {
-		b[k] /= A[(size_t)k * n + k];
-		for (i = 0; i < k; i++)
-			b[i] -= A[(size_t)k * n + i] * b[k];
-	}
-	return 0;
 }
 
 /* The residual at y into F, and its largest force row (fmax, N) and
@@ -154,6 +114,11 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
 	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
+	SuiteSparse_long *Ap = NULL, *Ai = NULL;
+	long *src = NULL, *rinv = NULL, nnzA = 0;
+	klu_l_symbolic *Sy = NULL;
+	klu_l_numeric *Nu = NULL;
+	klu_l_common Cm;
 	double fres = 0, pres = 0, worst, W, moved, prev = HUGE_VAL, best;
 	long *row = NULL, *col = NULL;
 	char *drop = NULL;
@@ -177,17 +142,19 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	y = calloc((size_t)n, sizeof *y);
 	yp = calloc((size_t)n, sizeof *yp);
 	F = malloc((size_t)n * sizeof *F);
-	J = malloc((size_t)n * (size_t)n * sizeof *J);
+	J = malloc((size_t)mbd_dae_nnz(d) * sizeof *J + 1);
 	row = malloc((size_t)n * sizeof *row);
 	col = malloc((size_t)nc * sizeof *col);
 	drop = calloc(6 * (size_t)nb + 1, 1);
-	A = malloc((size_t)nc * (size_t)nc * sizeof *A);
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
-	x = malloc((size_t)nc * sizeof *x);
+	x = malloc((size_t)n * sizeof *x);
+	rinv = malloc((size_t)n * sizeof *rinv);
+	Ap = calloc((size_t)nc + 2, sizeof *Ap);
 	cs = malloc((size_t)nc * sizeof *cs);
 	yt = malloc((size_t)n * sizeof *yt);
-	if (!y || !yp || !F || !J || !row || !col || !drop || !A || !rhs || !x ||
-	    !cs || !yt) {
+	klu_l_defaults(&Cm);
+	if (!y || !yp || !F || !J || !row || !col || !drop || !rhs || !x ||
+	    !cs || !yt || !rinv || !Ap) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -220,6 +187,75 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 		col[j] = j;
 	for (k = 0; k < nk; k++)
 		col[7 * nb + k] = mbd_il(nb, k);
+	/* the square system's pattern, picked out of the DAE's once: column
+	 * j is the DAE's column col[j] on the kept rows (row[i] -> i), then
+	 * the held coordinates' rows m + k (their values set below: src
+	 * -1 - (4 k + c)) */
+	{
+		const long *cp = mbd_dae_colptr(d), *ri = mbd_dae_rowind(d);
+		long p, t;
+
+		for (i = 0; i < n; i++)
+			rinv[i] = -1;
+		for (i = 0; i < m; i++)
+			rinv[row[i]] = i;
+		for (j = 0; j < nc; j++)
+			for (p = cp[col[j]]; p < cp[col[j] + 1]; p++)
+				Ap[j + 1] += rinv[ri[p]] >= 0;
+		for (k = 0; k < nfree; k++) {
+			long c0 = mbd_iq(freed[k][0]) + (freed[k][1] < 3 ?
+			    freed[k][1] : 3);
+			for (t = 0; t < (freed[k][1] < 3 ? 1 : 4); t++)
+				Ap[c0 + t + 1]++;
+		}
+		for (j = 0; j < nc; j++)
+			Ap[j + 1] += Ap[j];
+		nnzA = (long)Ap[nc];
+		Ai = malloc((size_t)(nnzA + 1) * sizeof *Ai);
+		A = malloc((size_t)(nnzA + 1) * sizeof *A);
+		src = malloc((size_t)(nnzA + 1) * sizeof *src);
+		if (!Ai || !A || !src) {
+			rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
+			goto out;
+		}
+		for (j = 0; j < nc; j++) {
+			long q0 = (long)Ap[j];
+			for (p = cp[col[j]]; p < cp[col[j] + 1]; p++)
+				if (rinv[ri[p]] >= 0) {
+					Ai[q0] = rinv[ri[p]];
+					src[q0++] = p;
+				}
+			x[j] = (double)q0;      /* the next free place */
+		}
+		for (k = 0; k < nfree; k++) {
+			long c0 = mbd_iq(freed[k][0]) + (freed[k][1] < 3 ?
+			    freed[k][1] : 3);
+			for (t = 0; t < (freed[k][1] < 3 ? 1 : 4); t++) {
+				long q0 = (long)x[c0 + t];
+				Ai[q0] = m + k;
+				src[q0] = -1 - (4 * k + t);
+				x[c0 + t] = (double)(q0 + 1);
+			}
+		}
+		/* rows ascending in each column (insertion: a few dozen) */
+		for (j = 0; j < nc; j++)
+			for (p = (long)Ap[j] + 1; p < (long)Ap[j + 1]; p++)
+				for (t = p; t > (long)Ap[j] && Ai[t - 1] > Ai[t]; t--) {
+					SuiteSparse_long a = Ai[t];
+					long sv = src[t];
+					Ai[t] = Ai[t - 1];
+					Ai[t - 1] = a;
+					src[t] = src[t - 1];
+					src[t - 1] = sv;
+				}
+		if (!(Sy = klu_l_analyze(nc, Ap, Ai, &Cm))) {
+			rc = Cm.status == KLU_OUT_OF_MEMORY ?
+			    rq_err_set(e, RQ_ENOMEM, "out of memory") :
+			    rq_err_set(e, RQ_ECOMPUTE, "statics: the equilibrium "
+			    "equations' pattern is singular");
+			goto out;
+		}
+	}
 	memcpy(y, q, 7 * (size_t)nb * sizeof *y);
 	for (k = 0; k < s->nu; k++)
 		if (s->us[k].naux)
@@ -250,15 +286,11 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			goto out;
 		}
 		prev = worst;
-		if (mbd_dae_jac_dense(d, 0, 0, y, yp, J) != 0) {
+		if (mbd_dae_jac_csc(d, 0, 0, y, yp, J) != 0) {
 			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the Jacobian is "
 			    "not finite at Newton iteration %d", it);
 			goto out;
 		}
-		memset(A, 0, (size_t)nc * (size_t)nc * sizeof *A);
-		for (j = 0; j < nc; j++)
-			for (i = 0; i < m; i++)
-				A[(size_t)j * nc + i] = J[col[j] * n + row[i]];
 		for (i = 0; i < m; i++)
 			rhs[i] = -F[row[i]];
 		/* the held coordinates: dr_k = 0, or the turn about the body's
@@ -269,18 +301,19 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			double G[3][4] = { { -p[1], p[0], p[3], -p[2] },
 				{ -p[2], -p[3], p[0], p[1] },
 				{ -p[3], p[2], -p[1], p[0] } };
-			i = m + k;
-			rhs[i] = 0;
-			if (hc < 3)
-				A[(size_t)(mbd_iq(hb) + hc) * nc + i] = 1;
-			else
-				for (j = 0; j < 4; j++)
-					A[(size_t)(mbd_iq(hb) + 3 + j) * nc + i] =
-					    2 * G[hc - 3][j];
+			rhs[m + k] = 0;
+			for (j = 0; j < 4; j++)
+				x[4 * k + j] = hc < 3 ? 1 : 2 * G[hc - 3][j];
 		}
-		equilibrate(nc, nc, A, rhs, cs);
-		if (lu_solve(nc, A, rhs) != 0) {
-			rc = rq_err_set(e, RQ_ECOMPUTE, "statics: the equilibrium "
+		for (j = 0; j < nnzA; j++)
+			A[j] = src[j] >= 0 ? J[src[j]] : x[-1 - src[j]];
+		equilibrate(nc, Ap, Ai, A, rhs, cs, x);
+		klu_l_free_numeric(&Nu, &Cm);
+		if (!(Nu = klu_l_factor(Ap, Ai, A, Sy, &Cm)) ||
+		    !klu_l_solve(Sy, Nu, nc, 1, rhs, &Cm)) {
+			rc = Cm.status == KLU_OUT_OF_MEMORY ?
+			    rq_err_set(e, RQ_ENOMEM, "out of memory") :
+			    rq_err_set(e, RQ_ECOMPUTE, "statics: the equilibrium "
 			    "equations are singular at Newton iteration %d (a body "
 			    "free to move at rest?)", it);
 			goto out;
@@ -356,6 +389,12 @@ out:
 	free(col);
 	free(drop);
 	free(A);
+	free(Ap);
+	free(Ai);
+	free(src);
+	free(rinv);
+	klu_l_free_numeric(&Nu, &Cm);
+	klu_l_free_symbolic(&Sy, &Cm);
 	free(rhs);
 	free(x);
 	free(cs);
