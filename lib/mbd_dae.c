@@ -268,8 +268,25 @@ mbd_dae_residual(mbd_dae *d, double t, const double *y, const double *yp,
 
 /* ---- Jacobian assembly ---------------------------------------------------- */
 
-static void
+static void jadd_other(mbd_dae *d, long r, long c, double v);
+
+/* Adds v at (r, c): into the CSC slot of this addition (the plan's
+ * order), or the pattern's triplets, or the dense array.  Inline for the
+ * CSC case, a set-up's million additions. */
+static inline void
 jadd(mbd_dae *d, long r, long c, double v)
+{
+	if (d->mode == JM_CSC) {
+		long k = d->slot[d->cursor++];
+		if (k >= 0)
+			d->out[k] += v;
+	} else {
+		jadd_other(d, r, c, v);
+	}
+}
+
+static void
+jadd_other(mbd_dae *d, long r, long c, double v)
 {
 	switch (d->mode) {
 	case JM_PATTERN:
@@ -294,13 +311,7 @@ jadd(mbd_dae *d, long r, long c, double v)
 		d->tkeep[d->ntrip] = (char)d->in_user;
 		d->ntrip++;
 		break;
-	case JM_CSC: {
-		long k = d->slot[d->cursor++];
-		if (k >= 0)
-			d->out[k] += v;
-		break;
-	}
-	default:
+	default:        /* JM_DENSE */
 		d->out[c * d->n + r] += v;
 	}
 }

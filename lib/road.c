@@ -493,8 +493,10 @@ road_eval(const road *r, double x, double y, double *z, double *dzdx,
 	return outside;
 }
 
-double
-road_height(const road *r, double x, double y, double *mu)
+/* road_height off the bicubic interior: flat, near the edges, outside,
+ * bilinear */
+static double
+height_other(const road *r, double x, double y, double *mu)
 {
 	double z;
 
@@ -502,45 +504,6 @@ road_height(const road *r, double x, double y, double *mu)
 		if (mu)
 			*mu = r->mu0;
 		return r->z0;
-	}
-	if (r->interp == ROAD_BICUBIC) {
-		double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
-
-		if (u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
-		    v < (double)(r->ny - 2)) {
-			/* the interior 4 x 4 sum, heights only */
-			size_t i = (size_t)u, j = (size_t)v;
-			double t = u - (double)i, t2 = t * t, t3 = t2 * t;
-			double s = v - (double)j, s2 = s * s, s3 = s2 * s;
-			double wx[4] = { 0.5 * (-t + 2 * t2 - t3),
-				0.5 * (2 - 5 * t2 + 3 * t3),
-				0.5 * (t + 4 * t2 - 3 * t3), 0.5 * (-t2 + t3) };
-			double wy[4] = { 0.5 * (-s + 2 * s2 - s3),
-				0.5 * (2 - 5 * s2 + 3 * s3),
-				0.5 * (s + 4 * s2 - 3 * s3), 0.5 * (-s2 + s3) };
-			const double *row = r->z + (i - 1) * r->ny + (j - 1);
-			int a;
-
-			z = 0;
-			for (a = 0; a < 4; a++, row += r->ny)
-				z += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
-				    row[2] * wy[2] + row[3] * wy[3]);
-			if (mu) {
-				double sm = 0;
-
-				if (!r->mu) {
-					*mu = ROAD_MU_DEFAULT;
-					return z;
-				}
-				row = r->mu + (i - 1) * r->ny + (j - 1);
-				for (a = 0; a < 4; a++, row += r->ny)
-					sm += wx[a] * (row[0] * wy[0] +
-					    row[1] * wy[1] + row[2] * wy[2] +
-					    row[3] * wy[3]);
-				*mu = sm > 0 ? sm : 0;
-			}
-			return z;
-		}
 	}
 	if (r->interp == ROAD_BICUBIC &&
 	    road_eval_edge(r, x, y, &z, NULL, NULL, mu))
@@ -571,4 +534,73 @@ road_height(const road *r, double x, double y, double *mu)
 	}
 	road_eval(r, x, y, &z, NULL, NULL, mu);
 	return z;
+}
+
+double
+road_height(const road *r, double x, double y, double *mu)
+{
+	double z;
+
+	road_heights(r, 1, &x, &y, &z, mu);
+	return z;
+}
+
+/* The bicubic interior's 4 x 4 sum in the loop itself (so that one
+ * point's lookup overlaps the next), anything else by height_other. */
+void
+road_heights(const road *r, int n, const double *x, const double *y,
+    double *z, double *mu)
+{
+	double u, v, zk, sm, t, t2, t3, s, s2, s3, wx[4], wy[4];
+	const double *row;
+	size_t i, j;
+	int a, k;
+
+	for (k = 0; k < n; k++) {
+		if (r->flat || r->interp != ROAD_BICUBIC) {
+			z[k] = height_other(r, x[k], y[k], mu ? mu + k : NULL);
+			continue;
+		}
+		u = (x[k] - r->x0) / r->dx;
+		v = (y[k] - r->y0) / r->dy;
+		if (!(u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
+		    v < (double)(r->ny - 2))) {
+			z[k] = height_other(r, x[k], y[k], mu ? mu + k : NULL);
+			continue;
+		}
+		i = (size_t)u;
+		j = (size_t)v;
+		t = u - (double)i;
+		t2 = t * t;
+		t3 = t2 * t;
+		s = v - (double)j;
+		s2 = s * s;
+		s3 = s2 * s;
+		wx[0] = 0.5 * (-t + 2 * t2 - t3);
+		wx[1] = 0.5 * (2 - 5 * t2 + 3 * t3);
+		wx[2] = 0.5 * (t + 4 * t2 - 3 * t3);
+		wx[3] = 0.5 * (-t2 + t3);
+		wy[0] = 0.5 * (-s + 2 * s2 - s3);
+		wy[1] = 0.5 * (2 - 5 * s2 + 3 * s3);
+		wy[2] = 0.5 * (s + 4 * s2 - 3 * s3);
+		wy[3] = 0.5 * (-s2 + s3);
+		row = r->z + (i - 1) * r->ny + (j - 1);
+		zk = 0;
+		for (a = 0; a < 4; a++, row += r->ny)
+			zk += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
+			    row[2] * wy[2] + row[3] * wy[3]);
+		z[k] = zk;
+		if (!mu)
+			continue;
+		if (!r->mu) {
+			mu[k] = ROAD_MU_DEFAULT;
+			continue;
+		}
+		row = r->mu + (i - 1) * r->ny + (j - 1);
+		sm = 0;
+		for (a = 0; a < 4; a++, row += r->ny)
+			sm += wx[a] * (row[0] * wy[0] + row[1] * wy[1] +
+			    row[2] * wy[2] + row[3] * wy[3]);
+		mu[k] = sm > 0 ? sm : 0;
+	}
 }

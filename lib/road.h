@@ -73,6 +73,12 @@ int road_eval(const road *r, double x, double y, double *z, double *dzdx,
 /* The height alone (and mu when non-NULL): road_eval without the
  * gradient, a little cheaper (the enveloping tire's inner loop). */
 double road_height(const road *r, double x, double y, double *mu);
+/* road_height at n points (x[k], y[k]) into z[k] (and mu[k] when mu is
+ * not NULL), the same numbers: one call for a tire's samples, so that
+ * their lookups overlap in the processor (the enveloping tire's 44
+ * points, 10 % of a vehicle run). */
+void road_heights(const road *r, int n, const double *x, const double *y,
+    double *z, double *mu);
 
 /* The grid's extent (first and last node); a flat road gives
  * -HUGE_VAL .. HUGE_VAL. */

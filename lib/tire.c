@@ -389,21 +389,31 @@ env_plane(const tire_params *p, const road *rd, const double *c,
 	double W = 0, Sx = 0, Sy = 0, Sz = 0, Sm = 0;
 	double Sxx = 0, Sxy = 0, Syy = 0, Sxz = 0, Syz = 0;
 	double xb, yb, zb, det, a, b, a0, b0, reg;
+	double px[TIRE_MAX_RIB * TIRE_MAX_PT], py[TIRE_MAX_RIB * TIRE_MAX_PT];
+	double pz[TIRE_MAX_RIB * TIRE_MAX_PT], pmu[TIRE_MAX_RIB * TIRE_MAX_PT];
 	int k;
 
-	/* one pass of weighted raw moments in coordinates relative to the
-	 * wheel centre (offsets < r0, so the centring below loses nothing
-	 * to cancellation whatever the road's absolute elevation) */
+	/* the sample points, their heights in one call, then one pass of
+	 * weighted raw moments in coordinates relative to the wheel centre
+	 * (offsets < r0, so the centring below loses nothing to
+	 * cancellation whatever the road's absolute elevation) */
+	for (k = 0; k < pn->n; k++) {
+		px[k] = c[0] + (pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
+		    pn->rho[k] * ew[0]);
+		py[k] = c[1] + (pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
+		    pn->rho[k] * ew[1]);
+	}
+	road_heights(rd, pn->n, px, py, pz, pmu);
 	for (k = 0; k < pn->n; k++) {
 		double ox = pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
 		    pn->rho[k] * ew[0];
 		double oy = pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
 		    pn->rho[k] * ew[1];
 		double oz = pn->eta[k] * es[2] - pn->rho[k] * ew[2];
-		double mu, dz, pen, wk;
+		double mu = pmu[k], dz, pen, wk;
 
 		/* ex0 is horizontal: no xi term in oz */
-		dz = road_height(rd, c[0] + ox, c[1] + oy, &mu) - c[2];
+		dz = pz[k] - c[2];
 		pen = dz - oz;
 		wk = pen > 0 ? eps + pen : eps * eps / (eps - pen);
 		W += wk;
