@@ -113,6 +113,20 @@ blk_add(double (*K)[12], int r0, int c0, double s, const double *X)
 
 /* ---- spring ------------------------------------------------------------- */
 
+/* The spherical primitive between a bushing's markers: phi and vel
+ * alone by the residual's lean path unless the Jacobian is wanted (its
+ * Phi_x, kv and ddt too); the same bits either way.  (A spring's
+ * generalised forces take Phi_x in the residual too.) */
+static void
+prim_eval(const mbd_prim *sp, const mbd_bstate *bi, const mbd_bstate *bj,
+    double t, int jac, mbd_prim_out *s)
+{
+	if (jac)
+		mbd_prim_eval(sp, bi, bj, t, 1, s);
+	else
+		mbd_prim_apply(sp, bi, bj, t, 0, NULL, NULL, s->phi, s->vel);
+}
+
 static int
 spring_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
     const mbd_bstate *bi, const mbd_bstate *bj, double t, int jac,
@@ -227,7 +241,7 @@ bushing_eval(const mbd_force *f, const mbd_marker *mi, const mbd_marker *mj,
 	/* s.phi = P_J - P_I = -d, with columns (i, j) */
 	v3_copy(sp.si, mi->s);
 	v3_copy(sp.sj, mj->s);
-	mbd_prim_eval(&sp, bi, bj, t, jac, &s);
+	prim_eval(&sp, bi, bj, t, jac, &s);
 	m3_mul(AI, bi->A, mi->C);
 	m3_mul(AJ, bj->A, mj->C);
 	v3_scale(d, -1, s.phi);
