@@ -21,6 +21,7 @@ struct road {
 	int interp;         /* ROAD_BILINEAR / ROAD_BICUBIC */
 	size_t nx, ny;      /* nodes, >= 2 each unless flat */
 	double x0, y0, dx, dy;
+	double idx, idy;    /* 1 / dx, 1 / dy: road_heights' cell search */
 	double z0, mu0;     /* flat road */
 	double *z;          /* z[i * ny + j] */
 	double *mu;         /* same layout, or NULL (mu = ROAD_MU_DEFAULT) */
@@ -101,6 +102,8 @@ road_from_rgrd(road **out, rgrd_reader *rd, const rgrd_info *info, rq_err *e)
 	r->y0 = info->y0;
 	r->dx = info->dx;
 	r->dy = info->dy;
+	r->idx = 1 / r->dx;
+	r->idy = 1 / r->dy;
 	if (!(r->z = malloc(nx * ny * sizeof *r->z)) ||
 	    (imu >= 0 && !(r->mu = malloc(nx * ny * sizeof *r->mu)))) {
 		road_free(r);
@@ -546,7 +549,10 @@ road_height(const road *r, double x, double y, double *mu)
 }
 
 /* The bicubic interior's 4 x 4 sum in the loop itself (so that one
- * point's lookup overlaps the next), anything else by height_other. */
+ * point's lookup overlaps the next), the cell found by multiplying by
+ * the spacing's reciprocal (two divisions were a third of a lookup; the
+ * heights move by an ulp from road_eval's), anything else by
+ * height_other. */
 void
 road_heights(const road *r, int n, const double *x, const double *y,
     double *z, double *mu)
@@ -561,8 +567,8 @@ road_heights(const road *r, int n, const double *x, const double *y,
 			z[k] = height_other(r, x[k], y[k], mu ? mu + k : NULL);
 			continue;
 		}
-		u = (x[k] - r->x0) / r->dx;
-		v = (y[k] - r->y0) / r->dy;
+		u = (x[k] - r->x0) * r->idx;
+		v = (y[k] - r->y0) * r->idy;
 		if (!(u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
 		    v < (double)(r->ny - 2))) {
 			z[k] = height_other(r, x[k], y[k], mu ? mu + k : NULL);
