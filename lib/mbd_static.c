@@ -115,7 +115,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
 	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
 	SuiteSparse_long *Ap = NULL, *Ai = NULL;
-	long *src = NULL, *rinv = NULL, nnzA = 0;
+	long *src = NULL, *rinv = NULL, *next = NULL, nnzA = 0;
+	double *fv = NULL;
 	klu_l_symbolic *Sy = NULL;
 	klu_l_numeric *Nu = NULL;
 	klu_l_common Cm;
@@ -147,14 +148,16 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	col = malloc((size_t)nc * sizeof *col);
 	drop = calloc(6 * (size_t)nb + 1, 1);
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
-	x = malloc((size_t)n * sizeof *x);
+	x = malloc((size_t)nc * sizeof *x);
 	rinv = malloc((size_t)n * sizeof *rinv);
+	next = malloc(((size_t)nc + 1) * sizeof *next);
+	fv = malloc((4 * (size_t)nfree + 1) * sizeof *fv);
 	Ap = calloc((size_t)nc + 2, sizeof *Ap);
 	cs = malloc((size_t)nc * sizeof *cs);
 	yt = malloc((size_t)n * sizeof *yt);
 	klu_l_defaults(&Cm);
 	if (!y || !yp || !F || !J || !row || !col || !drop || !rhs || !x ||
-	    !cs || !yt || !rinv || !Ap) {
+	    !cs || !yt || !rinv || !next || !fv || !Ap) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
 	}
@@ -189,8 +192,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 		col[7 * nb + k] = mbd_il(nb, k);
 	/* the square system's pattern, picked out of the DAE's once: column
 	 * j is the DAE's column col[j] on the kept rows (row[i] -> i), then
-	 * the held coordinates' rows m + k (their values set below: src
-	 * -1 - (4 k + c)) */
+	 * the held coordinates' rows m + k (their values fv[4 k + c], set at
+	 * each iteration: src -1 - (4 k + c)) */
 	{
 		const long *cp = mbd_dae_colptr(d), *ri = mbd_dae_rowind(d);
 		long p, t;
@@ -219,28 +222,26 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			goto out;
 		}
 		for (j = 0; j < nc; j++) {
-			long q0 = (long)Ap[j];
+			next[j] = (long)Ap[j];
 			for (p = cp[col[j]]; p < cp[col[j] + 1]; p++)
 				if (rinv[ri[p]] >= 0) {
-					Ai[q0] = rinv[ri[p]];
-					src[q0++] = p;
+					Ai[next[j]] = rinv[ri[p]];
+					src[next[j]++] = p;
 				}
-			x[j] = (double)q0;      /* the next free place */
 		}
 		for (k = 0; k < nfree; k++) {
 			long c0 = mbd_iq(freed[k][0]) + (freed[k][1] < 3 ?
 			    freed[k][1] : 3);
 			for (t = 0; t < (freed[k][1] < 3 ? 1 : 4); t++) {
-				long q0 = (long)x[c0 + t];
-				Ai[q0] = m + k;
-				src[q0] = -1 - (4 * k + t);
-				x[c0 + t] = (double)(q0 + 1);
+				Ai[next[c0 + t]] = m + k;
+				src[next[c0 + t]++] = -1 - (4 * k + t);
 			}
 		}
 		/* rows ascending in each column (insertion: a few dozen) */
 		for (j = 0; j < nc; j++)
 			for (p = (long)Ap[j] + 1; p < (long)Ap[j + 1]; p++)
-				for (t = p; t > (long)Ap[j] && Ai[t - 1] > Ai[t]; t--) {
+				for (t = p; t > (long)Ap[j] &&
+				    Ai[t - 1] > Ai[t]; t--) {
 					SuiteSparse_long a = Ai[t];
 					long sv = src[t];
 					Ai[t] = Ai[t - 1];
@@ -303,10 +304,10 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 				{ -p[3], p[2], -p[1], p[0] } };
 			rhs[m + k] = 0;
 			for (j = 0; j < 4; j++)
-				x[4 * k + j] = hc < 3 ? 1 : 2 * G[hc - 3][j];
+				fv[4 * k + j] = hc < 3 ? 1 : 2 * G[hc - 3][j];
 		}
 		for (j = 0; j < nnzA; j++)
-			A[j] = src[j] >= 0 ? J[src[j]] : x[-1 - src[j]];
+			A[j] = src[j] >= 0 ? J[src[j]] : fv[-1 - src[j]];
 		equilibrate(nc, Ap, Ai, A, rhs, cs, x);
 		klu_l_free_numeric(&Nu, &Cm);
 		if (!(Nu = klu_l_factor(Ap, Ai, A, Sy, &Cm)) ||
@@ -393,6 +394,8 @@ out:
 	free(Ai);
 	free(src);
 	free(rinv);
+	free(next);
+	free(fv);
 	klu_l_free_numeric(&Nu, &Cm);
 	klu_l_free_symbolic(&Sy, &Cm);
 	free(rhs);
