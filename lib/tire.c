@@ -389,6 +389,7 @@ env_plane(const tire_params *p, const road *rd, const double *c,
 	double W = 0, Sx = 0, Sy = 0, Sz = 0, Sm = 0;
 	double Sxx = 0, Sxy = 0, Syy = 0, Sxz = 0, Syz = 0;
 	double xb, yb, zb, det, a, b, a0, b0, reg;
+	double ox[TIRE_MAX_RIB * TIRE_MAX_PT], oy[TIRE_MAX_RIB * TIRE_MAX_PT];
 	double px[TIRE_MAX_RIB * TIRE_MAX_PT], py[TIRE_MAX_RIB * TIRE_MAX_PT];
 	double pz[TIRE_MAX_RIB * TIRE_MAX_PT], pmu[TIRE_MAX_RIB * TIRE_MAX_PT];
 	int k;
@@ -398,17 +399,15 @@ env_plane(const tire_params *p, const road *rd, const double *c,
 	 * (offsets < r0, so the centring below loses nothing to
 	 * cancellation whatever the road's absolute elevation) */
 	for (k = 0; k < pn->n; k++) {
-		px[k] = c[0] + (pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
-		    pn->rho[k] * ew[0]);
-		py[k] = c[1] + (pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
-		    pn->rho[k] * ew[1]);
+		ox[k] = pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
+		    pn->rho[k] * ew[0];
+		oy[k] = pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
+		    pn->rho[k] * ew[1];
+		px[k] = c[0] + ox[k];
+		py[k] = c[1] + oy[k];
 	}
 	road_heights(rd, pn->n, px, py, pz, pmu);
 	for (k = 0; k < pn->n; k++) {
-		double ox = pn->eta[k] * es[0] + pn->xi[k] * ex0[0] -
-		    pn->rho[k] * ew[0];
-		double oy = pn->eta[k] * es[1] + pn->xi[k] * ex0[1] -
-		    pn->rho[k] * ew[1];
 		double oz = pn->eta[k] * es[2] - pn->rho[k] * ew[2];
 		double mu = pmu[k], dz, pen, wk;
 
@@ -417,15 +416,15 @@ env_plane(const tire_params *p, const road *rd, const double *c,
 		pen = dz - oz;
 		wk = pen > 0 ? eps + pen : eps * eps / (eps - pen);
 		W += wk;
-		Sx += wk * ox;
-		Sy += wk * oy;
+		Sx += wk * ox[k];
+		Sy += wk * oy[k];
 		Sz += wk * dz;
 		Sm += wk * mu;
-		Sxx += wk * ox * ox;
-		Sxy += wk * ox * oy;
-		Syy += wk * oy * oy;
-		Sxz += wk * ox * dz;
-		Syz += wk * oy * dz;
+		Sxx += wk * ox[k] * ox[k];
+		Sxy += wk * ox[k] * oy[k];
+		Syy += wk * oy[k] * oy[k];
+		Sxz += wk * ox[k] * dz;
+		Syz += wk * oy[k] * dz;
 	}
 	xb = Sx / W;
 	yb = Sy / W;
