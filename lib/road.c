@@ -21,7 +21,7 @@ struct road {
 	int interp;         /* ROAD_BILINEAR / ROAD_BICUBIC */
 	size_t nx, ny;      /* nodes, >= 2 each unless flat */
 	double x0, y0, dx, dy;
-	double idx, idy;    /* 1 / dx, 1 / dy: road_heights' cell search */
+	double idx, idy;    /* 1 / dx, 1 / dy: every evaluation's cell search */
 	double z0, mu0;     /* flat road */
 	double *z;          /* z[i * ny + j] */
 	double *mu;         /* same layout, or NULL (mu = ROAD_MU_DEFAULT) */
@@ -349,7 +349,7 @@ static int
 road_eval_interior(const road *r, double x, double y, double *z,
     double *dzdx, double *dzdy, double *mu)
 {
-	double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+	double u = (x - r->x0) * r->idx, v = (y - r->y0) * r->idy;
 	double wx[4], dwx[4], wy[4], dwy[4], sz = 0, sx = 0, sy = 0, sm = 0;
 	const double *row;
 	size_t i, j;
@@ -398,7 +398,7 @@ static int
 road_eval_edge(const road *r, double x, double y, double *z, double *dzdx,
     double *dzdy, double *mu)
 {
-	double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+	double u = (x - r->x0) * r->idx, v = (y - r->y0) * r->idy;
 	double wy[4], dwy[4];
 	const double *row;
 	size_t j, off;
@@ -461,8 +461,8 @@ road_eval(const road *r, double x, double y, double *z, double *dzdx,
 		return 0;
 	if (cubic && road_eval_edge(r, x, y, z, dzdx, dzdy, mu))
 		return 1;
-	outside = axis_setup(&ax, (x - r->x0) / r->dx, r->nx, cubic);
-	outside |= axis_setup(&ay, (y - r->y0) / r->dy, r->ny, cubic);
+	outside = axis_setup(&ax, (x - r->x0) * r->idx, r->nx, cubic);
+	outside |= axis_setup(&ay, (y - r->y0) * r->idy, r->ny, cubic);
 	for (a = 0; a < ax.n; a++) {
 		const double *row = r->z + ax.idx[a] * r->ny;
 		double rz = 0, rdy = 0;
@@ -512,7 +512,7 @@ height_other(const road *r, double x, double y, double *mu)
 	    road_eval_edge(r, x, y, &z, NULL, NULL, mu))
 		return z;
 	if (r->interp == ROAD_BILINEAR) {
-		double u = (x - r->x0) / r->dx, v = (y - r->y0) / r->dy;
+		double u = (x - r->x0) * r->idx, v = (y - r->y0) * r->idy;
 
 		if (u >= 0 && v >= 0 && u < (double)(r->nx - 1) &&
 		    v < (double)(r->ny - 1)) {
@@ -549,10 +549,8 @@ road_height(const road *r, double x, double y, double *mu)
 }
 
 /* The bicubic interior's 4 x 4 sum in the loop itself (so that one
- * point's lookup overlaps the next), the cell found by multiplying by
- * the spacing's reciprocal (two divisions were a third of a lookup; the
- * heights move by an ulp from road_eval's), anything else by
- * height_other. */
+ * point's lookup overlaps the next), anything else by height_other; the
+ * same numbers as road_eval's. */
 void
 road_heights(const road *r, int n, const double *x, const double *y,
     double *z, double *mu)
