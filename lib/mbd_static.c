@@ -81,6 +81,15 @@ equilibrate(long n, const SuiteSparse_long *Ap, const SuiteSparse_long *Ai,
 	}
 }
 
+/* A held coordinate's row in the square system: its first column (the
+ * body's x, y, z, or its Euler parameters) and how many (1 or 4). */
+static long
+held_cols(const int *fr, long *c0)
+{
+	*c0 = mbd_iq(fr[0]) + (fr[1] < 3 ? fr[1] : 3);
+	return fr[1] < 3 ? 1 : 4;
+}
+
 /* The residual at y into F, and its largest force row (fmax, N) and
  * constraint row (pmax); returns the larger over its tolerance, or
  * HUGE_VAL when the forces are singular or not finite. */
@@ -113,7 +122,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	int nb = s->nb, nk, it, b, k, m = 0, nc, ic_it, full = 1, stuck;
 	long n, i, j;
 	double *q = NULL, *y = NULL, *yp = NULL, *F = NULL, *J = NULL;
-	double *A = NULL, *rhs = NULL, *x = NULL, *cs = NULL, *yt = NULL;
+	double *A = NULL, *rhs = NULL, *rmax = NULL, *cs = NULL, *yt = NULL;
 	SuiteSparse_long *Ap = NULL, *Ai = NULL;
 	long *src = NULL, *rinv = NULL, *next = NULL, nnzA = 0;
 	double *fv = NULL;
@@ -148,7 +157,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	col = malloc((size_t)nc * sizeof *col);
 	drop = calloc(6 * (size_t)nb + 1, 1);
 	rhs = malloc(((size_t)n + (size_t)nfree) * sizeof *rhs);
-	x = malloc((size_t)nc * sizeof *x);
+	rmax = malloc((size_t)nc * sizeof *rmax);
 	rinv = malloc((size_t)n * sizeof *rinv);
 	next = malloc(((size_t)nc + 1) * sizeof *next);
 	fv = malloc((4 * (size_t)nfree + 1) * sizeof *fv);
@@ -156,7 +165,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 	cs = malloc((size_t)nc * sizeof *cs);
 	yt = malloc((size_t)n * sizeof *yt);
 	klu_l_defaults(&Cm);
-	if (!y || !yp || !F || !J || !row || !col || !drop || !rhs || !x ||
+	if (!y || !yp || !F || !J || !row || !col || !drop || !rhs || !rmax ||
 	    !cs || !yt || !rinv || !next || !fv || !Ap) {
 		rc = rq_err_set(e, RQ_ENOMEM, "out of memory");
 		goto out;
@@ -206,9 +215,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			for (p = cp[col[j]]; p < cp[col[j] + 1]; p++)
 				Ap[j + 1] += rinv[ri[p]] >= 0;
 		for (k = 0; k < nfree; k++) {
-			long c0 = mbd_iq(freed[k][0]) + (freed[k][1] < 3 ?
-			    freed[k][1] : 3);
-			for (t = 0; t < (freed[k][1] < 3 ? 1 : 4); t++)
+			long c0, nt = held_cols(freed[k], &c0);
+			for (t = 0; t < nt; t++)
 				Ap[c0 + t + 1]++;
 		}
 		for (j = 0; j < nc; j++)
@@ -230,9 +238,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 				}
 		}
 		for (k = 0; k < nfree; k++) {
-			long c0 = mbd_iq(freed[k][0]) + (freed[k][1] < 3 ?
-			    freed[k][1] : 3);
-			for (t = 0; t < (freed[k][1] < 3 ? 1 : 4); t++) {
+			long c0, nt = held_cols(freed[k], &c0);
+			for (t = 0; t < nt; t++) {
 				Ai[next[c0 + t]] = m + k;
 				src[next[c0 + t]++] = -1 - (4 * k + t);
 			}
@@ -308,7 +315,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 		}
 		for (j = 0; j < nnzA; j++)
 			A[j] = src[j] >= 0 ? J[src[j]] : fv[-1 - src[j]];
-		equilibrate(nc, Ap, Ai, A, rhs, cs, x);
+		equilibrate(nc, Ap, Ai, A, rhs, cs, rmax);
 		klu_l_free_numeric(&Nu, &Cm);
 		if (!(Nu = klu_l_factor(Ap, Ai, A, Sy, &Cm)) ||
 		    !klu_l_solve(Sy, Nu, nc, 1, rhs, &Cm)) {
@@ -399,7 +406,7 @@ out:
 	klu_l_free_numeric(&Nu, &Cm);
 	klu_l_free_symbolic(&Sy, &Cm);
 	free(rhs);
-	free(x);
+	free(rmax);
 	free(cs);
 	free(yt);
 	return rc;

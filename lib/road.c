@@ -560,11 +560,12 @@ road_heights(const road *r, int n, const double *x, const double *y,
 	size_t i, j;
 	int a, k;
 
-	for (k = 0; k < n; k++) {
-		if (r->flat || r->interp != ROAD_BICUBIC) {
+	if (r->flat || r->interp != ROAD_BICUBIC) {
+		for (k = 0; k < n; k++)
 			z[k] = height_other(r, x[k], y[k], mu ? mu + k : NULL);
-			continue;
-		}
+		return;
+	}
+	for (k = 0; k < n; k++) {
 		u = (x[k] - r->x0) * r->idx;
 		v = (y[k] - r->y0) * r->idy;
 		if (!(u >= 1 && v >= 1 && u < (double)(r->nx - 2) &&
