@@ -324,10 +324,10 @@ axis_setup(struct axis *a, double u, size_t n, int cubic)
 	return outside;
 }
 
-/* Keys / Catmull-Rom weights on nodes i-1..i+2 at t in [0, 1] and their
- * t-derivatives (the same polynomials as in axis_setup). */
-static void
-keys_weights(double t, double *w, double *dw)
+/* Keys / Catmull-Rom weights on nodes i-1..i+2 at t in [0, 1] (the same
+ * polynomials as in axis_setup). */
+static inline void
+keys_w(double t, double *w)
 {
 	double t2 = t * t, t3 = t2 * t;
 
@@ -335,6 +335,15 @@ keys_weights(double t, double *w, double *dw)
 	w[1] = 0.5 * (2 - 5 * t2 + 3 * t3);
 	w[2] = 0.5 * (t + 4 * t2 - 3 * t3);
 	w[3] = 0.5 * (-t2 + t3);
+}
+
+/* keys_w and the weights' t-derivatives. */
+static void
+keys_weights(double t, double *w, double *dw)
+{
+	double t2 = t * t;
+
+	keys_w(t, w);
 	dw[0] = 0.5 * (-1 + 4 * t - 3 * t2);
 	dw[1] = 0.5 * (-10 * t + 9 * t2);
 	dw[2] = 0.5 * (1 + 8 * t - 9 * t2);
@@ -555,7 +564,7 @@ void
 road_heights(const road *r, int n, const double *x, const double *y,
     double *z, double *mu)
 {
-	double u, v, zk, sm, t, t2, t3, s, s2, s3, wx[4], wy[4];
+	double u, v, zk, sm, wx[4], wy[4];
 	const double *row;
 	size_t i, j;
 	int a, k;
@@ -575,20 +584,8 @@ road_heights(const road *r, int n, const double *x, const double *y,
 		}
 		i = (size_t)u;
 		j = (size_t)v;
-		t = u - (double)i;
-		t2 = t * t;
-		t3 = t2 * t;
-		s = v - (double)j;
-		s2 = s * s;
-		s3 = s2 * s;
-		wx[0] = 0.5 * (-t + 2 * t2 - t3);
-		wx[1] = 0.5 * (2 - 5 * t2 + 3 * t3);
-		wx[2] = 0.5 * (t + 4 * t2 - 3 * t3);
-		wx[3] = 0.5 * (-t2 + t3);
-		wy[0] = 0.5 * (-s + 2 * s2 - s3);
-		wy[1] = 0.5 * (2 - 5 * s2 + 3 * s3);
-		wy[2] = 0.5 * (s + 4 * s2 - 3 * s3);
-		wy[3] = 0.5 * (-s2 + s3);
+		keys_w(u - (double)i, wx);
+		keys_w(v - (double)j, wy);
 		row = r->z + (i - 1) * r->ny + (j - 1);
 		zk = 0;
 		for (a = 0; a < 4; a++, row += r->ny)
