@@ -457,6 +457,17 @@ fmt_g(char *buf, int neg, const char *d, int P, int X)
 		*o++ = '-';
 	while (last > 0 && d[last] == '0')
 		last--;
+	if (X >= 0 && X < P) {  /* the common case, by block copies */
+		memcpy(o, d, (size_t)X + 1);
+		o += X + 1;
+		if (last > X) {
+			*o = '.';
+			memcpy(o + 1, d + X + 1, (size_t)(last - X));
+			o += last - X + 1;
+		}
+		*o = '\0';
+		return (int)(o - buf);
+	}
 	if (X < P && X >= -4) {
 		if (X >= 0) {
 			for (i = 0; i <= X; i++)
@@ -499,16 +510,19 @@ fmt_g(char *buf, int neg, const char *d, int P, int X)
 
 /* ---- exact binary-to-decimal for the common range ----
  *
- * v = M 2^E (M < 2^53) correctly rounded to P significant digits and
- * checked for reading back as v, in exact 128-bit integer arithmetic:
- * with s = P - 1 - X (X = floor(log10 |v|)), v 10^s = A / B where
- * A = M 2^max(E,0) 10^max(s,0) and B = 2^max(-E,0) 10^max(-s,0); the
- * P-digit integer D is A / B rounded half to even, and D 10^-s reads
- * back as v iff it lies within v's rounding interval: |D B - A| < C / 2
- * with C = A / M (one ulp in units of 1/B), <= when M is even (strtod
- * rounds ties to even), and C / 4 below v when M = 2^52 (the gap below
- * a power of two is half).  Numbers whose A or B would not fit (|v|
- * below about 1e-6 or above about 1e38, subnormals) take printf. */
+ * v = M 2^E (M < 2^53) to 17 significant digits in exact 128-bit
+ * integer arithmetic, once, and its correct roundings to 15 and 16
+ * digits from that expansion: with s = 16 - X (X = floor(log10 |v|)),
+ * v 10^s = A / B where A = M 2^max(E,0) 10^max(s,0) and
+ * B = 2^max(-E,0) 10^max(-s,0), so v 10^s = q + r / B (10^16 <= q <
+ * 10^17, 0 <= r < B).  Rounded to P = 17 - t digits, half to even:
+ * D = q / 10^t rounded by the digits q mod 10^t and r, exactly; D 10^t
+ * 10^-s reads back as v iff it lies within v's rounding interval:
+ * |D 10^t B - A| < C / 2 with C = A / M (one ulp in units of 1/B), <=
+ * when M is even (strtod rounds ties to even), and C / 4 below v when
+ * M = 2^52 (the gap below a power of two is half).  Numbers whose A or
+ * B would not fit (|v| below about 1e-6 or above about 1e38,
+ * subnormals) take printf. */
 __extension__ typedef unsigned __int128 u128;
 
 static const u128 p10[23] = {
@@ -535,17 +549,24 @@ floor_log10_pow2(int k)
 	return (int)(t >= 0 ? t >> 18 : -((-t + (1L << 18) - 1) >> 18));
 }
 
-/* v = M 2^E (normal: 2^52 <= M < 2^53) to P <= 17 digits: the P-digit
- * integer *Dout and the decimal exponent *X; 1 if it reads back as v, 0
- * if not, -1 if out of the exact range. */
+/* v's 17-digit expansion: v 10^s = q + r / B, C one ulp of v in units
+ * of 1/B, X the decimal exponent */
+struct dec17 {
+	uint64_t M, q;
+	u128 r, B, C;
+	int X;
+};
+
+/* v = M 2^E (normal: 2^52 <= M < 2^53) into *d; 0, or -1 if out of
+ * the exact range. */
 static int
-exact_digits(uint64_t M, int E, int P, uint64_t *Dout, int *X)
+dec17(uint64_t M, int E, struct dec17 *d)
 {
-	int X10 = floor_log10_pow2(E + 52), s, ep, en, sp, sn, up, ok;
-	u128 A, B, C, q, r, dist, D;
+	int X10 = floor_log10_pow2(E + 52), s, ep, en, sp, sn;
+	u128 A, B, C, q, r;
 
 	for (;;) {
-		s = P - 1 - X10;
+		s = 16 - X10;
 		ep = E > 0 ? E : 0;
 		en = E < 0 ? -E : 0;
 		sp = s > 0 ? s : 0;
@@ -564,28 +585,61 @@ exact_digits(uint64_t M, int E, int P, uint64_t *Dout, int *X)
 			q = A / B;
 			r = A - q * B;
 		}
-		if (q >= p10[P])
+		if (q >= p10[17])
 			X10++;  /* the estimate is off by at most one or two */
-		else if (q < p10[P - 1])
+		else if (q < p10[16])
 			X10--;
 		else
 			break;
 	}
-	up = 2 * r > B || (2 * r == B && (q & 1));
-	D = q + (u128)up;
-	dist = up ? B - r : r;
-	if (dist == 0)
-		ok = 1;
-	else if (!up && M == (uint64_t)1 << 52)
-		ok = 4 * dist <= C;     /* M even: ties read back */
-	else
-		ok = (M & 1) ? 2 * dist < C : 2 * dist <= C;
-	if (D == p10[P]) {      /* 99..9 rounded up: 10..0 */
-		D = p10[P - 1];
-		X10++;
+	d->M = M;
+	d->q = (uint64_t)q;
+	d->r = r;
+	d->B = B;
+	d->C = C;
+	d->X = X10;
+	return 0;
+}
+
+/* v correctly rounded to P (15..17) digits: the P-digit integer *Dout
+ * and the decimal exponent *X; 1 if it reads back as v, 0 if not. */
+static int
+round_dec(const struct dec17 *d, int P, uint64_t *Dout, int *X)
+{
+	/* divisions by constants (a division by t was a sixth of the time) */
+	uint64_t t = P == 17 ? 1 : P == 16 ? 10 : 100;
+	uint64_t qq = P == 17 ? d->q : P == 16 ? d->q / 10 : d->q / 100;
+	uint64_t rr = d->q - qq * t, m;
+	u128 dist;
+	int up, ok;
+
+	/* up: the dropped part rr + r / B exceeds t / 2, or is t / 2 and
+	 * qq odd; m B + (B - r) or m B + r is then |D t B - A| */
+	if (t == 1) {
+		up = 2 * d->r > d->B || (2 * d->r == d->B && (qq & 1));
+		m = 0;
+	} else {
+		up = rr > t / 2 || (rr == t / 2 && (d->r > 0 || (qq & 1)));
+		m = up ? t - rr - 1 : rr;
 	}
-	*Dout = (uint64_t)D;    /* < 10^17 */
-	*X = X10;
+	if (m && d->B >= d->C) {
+		ok = 0;         /* dist >= B >= C (C < 2^76: m B fits below) */
+	} else {
+		dist = (u128)m * d->B + (up ? d->B - d->r : d->r);
+		if (dist == 0)
+			ok = 1;
+		else if (!up && d->M == (uint64_t)1 << 52)
+			ok = 4 * dist <= d->C;  /* M even: ties read back */
+		else
+			ok = (d->M & 1) ? 2 * dist < d->C : 2 * dist <= d->C;
+	}
+	qq += (uint64_t)up;
+	*X = d->X;
+	if (qq == (uint64_t)p10[P]) {   /* 99..9 rounded up: 10..0 */
+		qq = (uint64_t)p10[P - 1];
+		++*X;
+	}
+	*Dout = qq;
 	return ok;
 }
 
@@ -608,33 +662,25 @@ put8(char *d, uint32_t u)
 	}
 }
 
-/* The P (15..17) decimal digits of D < 10^P into d: the last 8, the 8
- * before them and the first P - 16 as two independent chains of
+/* The 17 decimal digits of D < 10^17 into d[0..17), leading zeros
+ * included, so that a P-digit D's digits are d + 17 - P: the last 8,
+ * the 8 before them and the first as two independent chains of
  * divisions by 100 (a chain of 17 divisions by 10 was a third of the
- * formatting's time). */
+ * formatting's time), each digit stored where it stays. */
 static void
-put_digits(char *d, uint64_t D, int P)
+put_digits(char *d, uint64_t D)
 {
 	uint64_t hi = D / 100000000;
-	uint32_t lo = (uint32_t)(D - hi * 100000000);
 	uint32_t top = (uint32_t)(hi / 100000000);
-	char t[8];
-	int n = P - 8;
 
-	put8(d + n, lo);
-	put8(t, (uint32_t)(hi - (uint64_t)top * 100000000));
-	/* the digits before the last 8: from t, and (P = 17) top */
-	if (n >= 8) {
-		memcpy(d + n - 8, t, 8);
-		if (n > 8)
-			d[0] = (char)('0' + top);
-	} else {
-		memcpy(d, t + 8 - n, (size_t)n);
-	}
+	put8(d + 9, (uint32_t)(D - hi * 100000000));
+	put8(d + 1, (uint32_t)(hi - (uint64_t)top * 100000000));
+	d[0] = (char)('0' + top);
 }
 
-/* The shortest of %.15g, %.16g, %.17g that reads back as v, with one
- * binary-to-decimal conversion instead of one per precision: "%.16e"
+/* The shortest of %.15g, %.16g, %.17g that reads back as v: in the
+ * common range from v's exact 17-digit expansion (dec17, round_dec),
+ * elsewhere with one binary-to-decimal conversion by printf: "%.16e"
  * gives D, the 17 significant digits of v correctly rounded, and D
  * rounded to P < 17 digits is v correctly rounded to P digits unless D
  * itself is a P-digit rounding midpoint (digits P.. of D are 5 then
@@ -660,48 +706,22 @@ csvio_fmt_double(char *buf, double v)
 		return 1;
 	}
 	{
-		uint64_t bits, M, D = 0;
-		int E, ok = -1;
+		uint64_t bits, M, D;
+		struct dec17 dd;
+		int E;
 
 		memcpy(&bits, &v, sizeof bits);
 		neg = (int)(bits >> 63);
 		E = (int)((bits >> 52) & 0x7ff);
 		M = (bits & (((uint64_t)1 << 52) - 1)) | ((uint64_t)1 << 52);
-		if (E > 0) {    /* normal (not zero, not subnormal) */
-			E -= 1075;
-			/* 16 digits first: when they do not read back, 15 cannot
-			 * either (the nearest 16-digit decimal is at least as close
-			 * as the nearest 15-digit one) unless the interval is
-			 * lopsided (M = 2^52); most doubles need 17 */
-			P = 16;
-			ok = exact_digits(M, E, 16, &D, &X);
-			if (ok == 1) {
-				uint64_t D15;
-				int X15, ok15 = exact_digits(M, E, 15, &D15, &X15);
-				if (ok15 == 1) {
-					P = 15;
-					D = D15;
-					X = X15;
-				} else if (ok15 < 0) {
-					ok = -1;        /* out of range: printf */
+		/* normal (not zero, not subnormal): the first of 15, 16, 17
+		 * digits that reads back */
+		if (E > 0 && dec17(M, E - 1075, &dd) == 0)
+			for (P = 15; P <= 17; P++)
+				if (round_dec(&dd, P, &D, &X) == 1) {
+					put_digits(r, D);
+					return fmt_g(buf, neg, r + 17 - P, P, X);
 				}
-			} else if (ok == 0) {
-				int ok15 = M == (uint64_t)1 << 52 ?
-				    exact_digits(M, E, 15, &D, &X) : 0;
-				if (ok15 == 1) {
-					P = 15;
-					ok = 1;
-				} else if (ok15 < 0) {
-					ok = -1;
-				} else {
-					ok = exact_digits(M, E, P = 17, &D, &X);
-				}
-			}
-		}
-		if (ok == 1) {
-			put_digits(r, D, P);
-			return fmt_g(buf, neg, r, P, X);
-		}
 	}
 	snprintf(e, sizeof e, "%.16e", v);
 	neg = e[0] == '-';

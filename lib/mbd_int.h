@@ -47,8 +47,21 @@ typedef struct mbd_fn {
 	const mbd_curve *cv;    /* CURVE */
 } mbd_fn;
 
-/* f(x), f'(x), f''(x) into out[3]. */
-void mbd_fn_eval(const mbd_fn *f, double x, double out[3]);
+/* f(x), f'(x), f''(x) into out[3]: a linear law (a bushing's rates,
+ * twelve per bushing and residual) inline, Horner's bits for finite x;
+ * anything else by mbd_fn_eval_any. */
+void mbd_fn_eval_any(const mbd_fn *f, double x, double out[3]);
+static inline void
+mbd_fn_eval(const mbd_fn *f, double x, double out[3])
+{
+	if (f->kind == MBD_FN_POLY && f->n == 2) {
+		out[0] = f->c[1] * x + f->c[0];
+		out[1] = f->c[1];
+		out[2] = 0;
+	} else {
+		mbd_fn_eval_any(f, x, out);
+	}
+}
 /* The integral of f from 0 to x. */
 double mbd_fn_integral(const mbd_fn *f, double x);
 /* Builds the slopes and running integrals of a curve with n >= 2 knots

@@ -339,7 +339,7 @@ curve_cum(const mbd_curve *c, double x)
 }
 
 void
-mbd_fn_eval(const mbd_fn *f, double x, double out[3])
+mbd_fn_eval_any(const mbd_fn *f, double x, double out[3])
 {
 	int k;
 
