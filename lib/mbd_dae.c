@@ -62,6 +62,8 @@ struct mbd_dae {
 	int mode, oom;
 	long cursor;
 	double *out;                 /* CSC values or dense array */
+	/* what the plan was made for (mbd_dae_take) */
+	int sig[6];
 	/* colouring for the FD Jacobian */
 	int ncolor;
 	int *color;
@@ -910,6 +912,19 @@ out:
 	return rc;
 }
 
+/* The elements and kept rows a plan depends on (they are only ever
+ * appended to; the kept rows are fixed once known). */
+static void
+signature(const mbd_system *s, int *sig)
+{
+	sig[0] = s->nb;
+	sig[1] = s->npr;
+	sig[2] = s->nf;
+	sig[3] = s->nu;
+	sig[4] = s->nkept;
+	sig[5] = s->naux;
+}
+
 int
 mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 {
@@ -1006,6 +1021,7 @@ mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e)
 	perm = NULL;
 	if (prune(d, y, yp) != 0)
 		goto oom;
+	signature(s, d->sig);
 	free(y);
 	free(yp);
 	*out = d;
@@ -1016,6 +1032,29 @@ oom:
 	free(yp);
 	mbd_dae_free(d);
 	return rq_err_set(e, RQ_ENOMEM, "out of memory");
+}
+
+int
+mbd_dae_take(mbd_dae **out, mbd_system *s, rq_err *e)
+{
+	mbd_dae *d = s->spare;
+	int sig[6];
+
+	s->spare = NULL;
+	signature(s, sig);
+	if (d && d->s == s && memcmp(sig, d->sig, sizeof sig) == 0) {
+		*out = d;
+		return RQ_OK;
+	}
+	mbd_dae_free(d);
+	return mbd_dae_new(out, s, e);
+}
+
+void
+mbd_dae_keep(mbd_system *s, mbd_dae *d)
+{
+	mbd_dae_free(s->spare);
+	s->spare = d;
 }
 
 void
@@ -1098,7 +1137,8 @@ mbd_dae_violation(mbd_dae *d, double t, const double *y, double *phi_max,
 	const mbd_system *s = d->s;
 	int p, r;
 
-	mbd_dae_states(d, y, NULL);
+	if (y)
+		mbd_dae_states(d, y, NULL);
 	*phi_max = *phiv = 0;
 	for (p = 0; p < s->npr; p++) {
 		const mbd_prim *pr = &s->pr[p];

@@ -190,6 +190,9 @@ struct mbd_system {
 	mbd_force *fe; int nf;
 	mbd_curve **cv; int ncv;
 	mbd_channel *ch; size_t nch, nalias;
+	size_t chcap;           /* ch's capacity (add_ch) */
+	size_t *chash, nhash, hashed;  /* name index of ch[0..hashed) */
+	struct mbd_dae *spare;  /* mbd_dae_keep's plan */
 	mbd_user *us; int nu, naux;   /* user elements, their auxiliary states */
 	double g[3];
 	mbd_opts opts;
@@ -297,6 +300,13 @@ typedef struct mbd_dae mbd_dae;
 /* Work space and Jacobian plan for s (whose kept rows are known). */
 int mbd_dae_new(mbd_dae **out, const mbd_system *s, rq_err *e);
 void mbd_dae_free(mbd_dae *d);
+/* mbd_dae_new, or the plan mbd_dae_keep left on s when s has the same
+ * elements and kept rows (the statics' plan for the run: its pattern
+ * pass, sort and pruning cost as much as a Newton iteration). */
+int mbd_dae_take(mbd_dae **out, mbd_system *s, rq_err *e);
+/* Leaves d (of s, not pruned by mbd_dae_prune_user) on s for the next
+ * mbd_dae_take; mbd_system_free frees it. */
+void mbd_dae_keep(mbd_system *s, mbd_dae *d);
 long mbd_dae_size(const mbd_dae *d);
 /* Body states from y (and yp, may be NULL). */
 void mbd_dae_states(mbd_dae *d, const double *y, const double *yp);
@@ -344,8 +354,9 @@ int mbd_dae_user_apply(const mbd_system *s, const mbd_bstate *bs,
     const mbd_bstate *ground, double t, const double *sa, double *Q,
     double *sdot);
 
-/* Constraint violations at y: max |Phi| and max |Phi_x v + Phi_t| over
- * every row, the redundant ones included. */
+/* Constraint violations at y (NULL: at the states mbd_dae_states set
+ * last): max |Phi| and max |Phi_x v + Phi_t| over every row, the
+ * redundant ones included. */
 void mbd_dae_violation(mbd_dae *d, double t, const double *y,
     double *phi, double *phiv);
 

@@ -1760,6 +1760,8 @@ mbd_system_free(mbd_system *s)
 	for (size_t c = 0; c < s->nch; c++)
 		free(s->ch[c].name);
 	free(s->ch);
+	free(s->chash);
+	mbd_dae_free(s->spare);
 	free(s->kept);
 	mbd_user_free_all(s);
 	free(s);

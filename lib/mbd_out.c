@@ -9,6 +9,7 @@
 #include "mbd_int.h"
 
 #include <fnmatch.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -26,19 +27,19 @@ static const char *const torque_comp[] = { "tx", "ty", "tz" };
 static const char *const energy_comp[] = { "ke", "pe", "energy" };
 
 static int
-add_ch(mbd_system *s, size_t *cap, const char *a, const char *b, int kind,
-    int index, int comp, rq_err *e)
+add_ch(mbd_system *s, const char *a, const char *b, int kind, int index,
+    int comp, rq_err *e)
 {
 	mbd_channel *c;
 	size_t n = strlen(a) + (b ? strlen(b) + 1 : 0) + 1;
 
-	if (s->nch == *cap) {
-		size_t nc = *cap ? 2 * *cap : 64;
+	if (s->nch >= s->chcap) {
+		size_t nc = s->nch >= 32 ? 2 * s->nch : 64;
 		mbd_channel *nv = realloc(s->ch, nc * sizeof *nv);
 		if (!nv)
 			return rq_err_set(e, RQ_ENOMEM, "out of memory");
 		s->ch = nv;
-		*cap = nc;
+		s->chcap = nc;
 	}
 	c = &s->ch[s->nch];
 	if (!(c->name = malloc(n)))
@@ -55,20 +56,90 @@ add_ch(mbd_system *s, size_t *cap, const char *a, const char *b, int kind,
 	return RQ_OK;
 }
 
+/* ---- the name index: open addressing over ch[0..hashed), slots hold
+ * k + 1 (0 empty), at most half full; brought up to date on use (the
+ * channels are only ever appended).  An alias's two name searches had
+ * scanned every channel: 123 aliases, 10 M instructions, a twentieth of
+ * a vehicle's start-up. */
+
+static size_t
+name_hash(const char *p)
+{
+	size_t h = 2166136261u;         /* FNV-1a */
+
+	for (; *p; p++)
+		h = (h ^ (unsigned char)*p) * 16777619u;
+	return h;
+}
+
+static void
+hash_put(size_t *slot, size_t nslot, const char *name, size_t k)
+{
+	size_t i = name_hash(name) & (nslot - 1);
+
+	while (slot[i])
+		i = (i + 1) & (nslot - 1);
+	slot[i] = k + 1;
+}
+
+/* -1 out of memory */
+static int
+hash_update(mbd_system *s)
+{
+	size_t k;
+
+	if (s->hashed > s->nch)
+		s->hashed = 0, s->nhash = 0;    /* cannot happen; rebuild */
+	if (2 * s->nch > s->nhash) {
+		size_t ns = 64, *sl;
+		while (ns < 4 * s->nch)
+			ns *= 2;
+		if (!(sl = calloc(ns, sizeof *sl)))
+			return -1;
+		free(s->chash);
+		s->chash = sl;
+		s->nhash = ns;
+		s->hashed = 0;
+	}
+	for (k = s->hashed; k < s->nch; k++)
+		hash_put(s->chash, s->nhash, s->ch[k].name, k);
+	s->hashed = s->nch;
+	return 0;
+}
+
+/* The channels named name, in [lo, hi), one per call: *pos is the probe
+ * position (start with SIZE_MAX); -1 when no more. */
+static long
+hash_next(const mbd_system *s, const char *name, size_t lo, size_t hi,
+    size_t *pos)
+{
+	size_t i = *pos == SIZE_MAX ? name_hash(name) & (s->nhash - 1) :
+	    (*pos + 1) & (s->nhash - 1);
+
+	for (; s->chash[i]; i = (i + 1) & (s->nhash - 1)) {
+		size_t k = s->chash[i] - 1;
+		if (k >= lo && k < hi && strcmp(s->ch[k].name, name) == 0) {
+			*pos = i;
+			return (long)k;
+		}
+	}
+	*pos = i;
+	return -1;
+}
+
 int
 mbd_channels_build(mbd_system *s, rq_err *e)
 {
-	size_t cap = 0;
 	int k, c, rc;
 
 	for (k = 0; k < s->nb; k++)
 		for (c = 0; c < NBODYC; c++)
-			if ((rc = add_ch(s, &cap, s->body[k].name, body_comp[c],
+			if ((rc = add_ch(s, s->body[k].name, body_comp[c],
 			    CH_BODY, k, c, e)) != RQ_OK)
 				return rc;
 	for (k = 0; k < s->nmk; k++)
 		for (c = 0; c < 3; c++)
-			if ((rc = add_ch(s, &cap, s->mk[k].name, body_comp[c],
+			if ((rc = add_ch(s, s->mk[k].name, body_comp[c],
 			    CH_MARKER, k, c, e)) != RQ_OK)
 				return rc;
 	for (k = 0; k < s->nj; k++) {
@@ -78,7 +149,7 @@ mbd_channels_build(mbd_system *s, rq_err *e)
 				continue;
 			if (c == 1 && t != JT_PRISMATIC && t != JT_CYLINDRICAL)
 				continue;
-			if ((rc = add_ch(s, &cap, s->jt[k].name, joint_comp[c],
+			if ((rc = add_ch(s, s->jt[k].name, joint_comp[c],
 			    CH_JOINT, k, c, e)) != RQ_OK)
 				return rc;
 		}
@@ -93,12 +164,12 @@ mbd_channels_build(mbd_system *s, rq_err *e)
 		default: names = torque_comp; n = 3;
 		}
 		for (c = 0; c < n; c++)
-			if ((rc = add_ch(s, &cap, s->fe[k].name, names[c],
+			if ((rc = add_ch(s, s->fe[k].name, names[c],
 			    CH_FORCE, k, c, e)) != RQ_OK)
 				return rc;
 	}
 	for (c = 0; c < 3; c++)
-		if ((rc = add_ch(s, &cap, energy_comp[c], NULL, CH_ENERGY, 0, c,
+		if ((rc = add_ch(s, energy_comp[c], NULL, CH_ENERGY, 0, c,
 		    e)) != RQ_OK)
 			return rc;
 	return RQ_OK;
@@ -108,24 +179,26 @@ int
 mbd_channel_add_alias(mbd_system *s, const char *alias, const char *target,
     rq_err *e)
 {
-	size_t k, cap = s->nch, ncanon = s->nch - s->nalias;
-	long found = -1;
+	size_t ncanon = s->nch - s->nalias, pos = SIZE_MAX;
+	long found, k;
 	int rc;
 
+	if (hash_update(s) != 0)
+		return rq_err_set(e, RQ_ENOMEM, "out of memory");
 	/* an alias may repeat its own target's name (ke = ke) */
-	for (k = 0; k < s->nch; k++)
-		if (strcmp(s->ch[k].name, alias) == 0 &&
-		    (k >= ncanon || strcmp(alias, target) != 0))
+	while ((k = hash_next(s, alias, 0, s->nch, &pos)) >= 0)
+		if ((size_t)k >= ncanon || strcmp(alias, target) != 0)
 			return rq_err_set(e, RQ_EDATA, "the name '%s' is already a "
 			    "channel", alias);
-	for (k = 0; k < ncanon; k++)
-		if (strcmp(s->ch[k].name, target) == 0)
-			found = (long)k;
+	pos = SIZE_MAX;
+	found = -1;     /* the last of equal names, as a scan had it */
+	while ((k = hash_next(s, target, 0, ncanon, &pos)) >= 0)
+		if (k > found)
+			found = k;
 	if (found < 0)
 		return rq_err_set(e, RQ_EDATA, "no channel '%s' (body.x, "
 		    "joint.angle, spring.f, ke, ...: see mbd-model(5))", target);
-	/* s->ch has exactly nch entries; add_ch grows it */
-	if ((rc = add_ch(s, &cap, alias, NULL, s->ch[found].kind,
+	if ((rc = add_ch(s, alias, NULL, s->ch[found].kind,
 	    s->ch[found].index, s->ch[found].comp, e)) != RQ_OK)
 		return rc;
 	s->ch[s->nch - 1].alias_of = (int)found;

@@ -117,6 +117,16 @@ res_fn(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data)
  * on the positions and velocities over the step (the scaling that
  * Hairer & Wanner's RADAU5 applies to the error of index-2 components;
  * Solving ODEs II, ch. VII). */
+static void
+ewt_range(double *w, const double *y, long k0, long k1, double rtol,
+    double atol)
+{
+	long k;
+
+	for (k = k0; k < k1; k++)
+		w[k] = 1 / (rtol * fabs(y[k]) + atol);
+}
+
 static int
 ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 {
@@ -130,12 +140,13 @@ ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 	if (IDAGetCurrentStep(sim->ida, &h) != IDA_SUCCESS)
 		return -1;
 	h = fabs(h);
-	for (k = 0; k < sim->n; k++) {
-		double at = k >= nq && k < ndiff ? atv : sim->o.atol;
-		w[k] = 1 / (sim->o.rtol * fabs(y[k]) + at);
-		if (k >= ndiff && k < nalg)
-			w[k] *= h;
-	}
+	/* by ranges, without a test per entry (a step's cost) */
+	ewt_range(w, y, 0, nq, sim->o.rtol, sim->o.atol);
+	ewt_range(w, y, nq, ndiff, sim->o.rtol, atv);
+	ewt_range(w, y, ndiff, nalg, sim->o.rtol, sim->o.atol);
+	for (k = ndiff; k < nalg; k++)
+		w[k] *= h;
+	ewt_range(w, y, nalg, sim->n, sim->o.rtol, sim->o.atol);
 	return 0;
 }
 
@@ -347,7 +358,7 @@ mbd_sim_new(mbd_sim **out, mbd_system *s, const mbd_opts *o,
 	if ((rc = mbd_ic_assemble(s, sim->t0, q, &sim->st.ic_iters,
 	    &sim->st.ic_moved, e)) != RQ_OK)
 		goto fail;
-	if ((rc = mbd_dae_new(&sim->d, s, e)) != RQ_OK)
+	if ((rc = mbd_dae_take(&sim->d, s, e)) != RQ_OK)
 		goto fail;
 	sim->n = mbd_dae_size(sim->d);
 	sim->st.unknowns = sim->n;
@@ -551,7 +562,7 @@ mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e)
 			}
 			mbd_dae_states(sim->d, N_VGetArrayPointer(sim->y), NULL);
 			update_unwrap(sim);
-			track_violation(sim, sim->tret, N_VGetArrayPointer(sim->y));
+			track_violation(sim, sim->tret, NULL);  /* those states */
 			if (flag == IDA_TSTOP_RETURN && sim->tret < tk)
 				tk = sim->tret;
 		}
@@ -567,11 +578,12 @@ mbd_sim_next(mbd_sim *sim, double *t, double *values, rq_err *e)
 		}
 		y = N_VGetArrayPointer(sim->wy);
 		yp = N_VGetArrayPointer(sim->wyp);
-		track_violation(sim, tk, y);
 	}
 	if (values)
 		mbd_channels_eval(sim->s, sim->d, tk, y, yp, sim->unwrap,
 		    sim->idx, sim->nch, values);
+	if (sim->k_out > 0)
+		track_violation(sim, tk, NULL);  /* the states the row set */
 skip:
 	*t = tk;
 	sim->st.t = tk;

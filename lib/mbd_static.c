@@ -144,7 +144,7 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 		memcpy(q + 7 * b + 3, s->body[b].p0, 4 * sizeof(double));
 	}
 	if ((rc = mbd_ic_assemble(s, 0, q, &ic_it, &moved, e)) != RQ_OK ||
-	    (rc = mbd_dae_new(&d, s, e)) != RQ_OK)
+	    (rc = mbd_dae_take(&d, s, e)) != RQ_OK)
 		goto out;
 	nk = s->nkept;
 	n = mbd_dae_size(d);
@@ -387,7 +387,8 @@ mbd_system_statics(mbd_system *s, const int (*freed)[2], int nfree,
 			s->body[b].p0[k] = p[k] / pn;
 	}
 out:
-	mbd_dae_free(d);
+	if (d)
+		mbd_dae_keep(s, d);     /* the run's plan */
 	free(q);
 	free(y);
 	free(yp);

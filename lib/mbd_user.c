@@ -278,9 +278,12 @@ mbd_system_add_user(mbd_system *s, const char *name,
 			goto oom;
 	/* channels NAME.OUT, appended to the canonical ones */
 	need = s->nch + (size_t)nout;
-	if (!(nc = realloc(s->ch, (need ? need : 1) * sizeof *nc)))
-		goto oom;
-	s->ch = nc;
+	if (need > s->chcap) {
+		if (!(nc = realloc(s->ch, (need ? need : 1) * sizeof *nc)))
+			goto oom;
+		s->ch = nc;
+		s->chcap = need;
+	}
 	if (!(nu = realloc(s->us, ((size_t)s->nu + 1) * sizeof *nu)))
 		goto oom;
 	s->us = nu;
