@@ -208,6 +208,41 @@ test_placement(void)
 		n = (long)mbd_channel_default(s, idx);
 		OK(n == 2, "default channels: the [output] aliases");
 	}
+	{
+		/* the name index: an alias of a taken name or of no channel
+		 * fails, ke = ke is allowed only once, and 300 more aliases
+		 * (the index rebuilt on the way) each find their target */
+		size_t nc = mbd_channel_count(s), k;
+		char a[32];
+		int ok = 1;
+		OK(mbd_system_alias(s, "arm.x", "arm.y", &e) == RQ_EDATA &&
+		    strstr(e.msg, "'arm.x' is already a channel"), "an alias "
+		    "named like a channel: %s", e.msg);
+		OK(mbd_system_alias(s, "shoulder_angle", "arm.y", &e) ==
+		    RQ_EDATA, "an alias named like an alias");
+		OK(mbd_system_alias(s, "ke", "ke", &e) == RQ_EDATA,
+		    "ke = ke a second time");
+		OK(mbd_system_alias(s, "q", "arm.q", &e) == RQ_EDATA &&
+		    strstr(e.msg, "no channel 'arm.q'"), "an alias of no "
+		    "channel: %s", e.msg);
+		for (k = 0; k < 300 && ok; k++) {
+			snprintf(a, sizeof a, "extra%zu", k);
+			ok = mbd_system_alias(s, a, k % 2 ? "arm.z" : "hand.vx",
+			    &e) == RQ_OK;
+		}
+		OK(ok && mbd_channel_count(s) == nc + 300, "300 aliases more "
+		    "(%zu channels)", mbd_channel_count(s));
+		OK(mbd_system_alias(s, "extra7", "arm.y", &e) == RQ_EDATA,
+		    "an alias named like a later alias");
+		OK(mbd_system_alias(s, "again", "extra7", &e) == RQ_EDATA,
+		    "an alias of an alias is not a channel");
+		{
+			size_t idx[4];
+			long zs = mbd_channel_select(s, "extra299", idx, &e);
+			OK(zs == 1 && strcmp(mbd_channel_name(s, idx[0]),
+			    "extra299") == 0, "the last alias selectable");
+		}
+	}
 	mbd_system_free(s);
 }
 
