@@ -19,7 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ens_num.h"
+#include "csvio.h"
 
 #define PI 3.14159265358979323846
 #define NSINES 4
@@ -49,7 +49,6 @@ u01(uint64_t seed, uint64_t run, uint64_t chan, uint64_t draw)
 int
 main(int argc, char **argv)
 {
-	static ens_num_tab tab;
 	long nruns, nsteps, nchan, k, i, c;
 	double dt = 0.001;
 	uint64_t seed = 1;
@@ -70,7 +69,6 @@ main(int argc, char **argv)
 		fputs("mkruns: bad arguments\n", stderr);
 		return 2;
 	}
-	ens_num_tab_init(&tab);
 	for (k = 0; k < nruns; k++) {
 		double *amp = malloc((size_t)(nchan * NSINES) * sizeof *amp);
 		double *ph = malloc((size_t)(nchan * NSINES) * sizeof *ph);
@@ -116,7 +114,7 @@ main(int argc, char **argv)
 		fputc('\n', fp);
 		for (i = 0; i < nsteps; i++) {
 			double t = (double)i * dt;
-			ens_fmt_double(&tab, num, t);
+			csvio_fmt_double(num, t);
 			fputs(num, fp);
 			for (c = 0; c < nchan; c++) {
 				double x = base[c];
@@ -131,7 +129,7 @@ main(int argc, char **argv)
 				if (c == 17)
 					x /= 300; /* cg_az: an acceleration, m/s^2 */
 				fputc(',', fp);
-				ens_fmt_double(&tab, num, x);
+				csvio_fmt_double(num, x);
 				fputs(num, fp);
 			}
 			fputc('\n', fp);

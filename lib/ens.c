@@ -143,11 +143,11 @@ chan_key(char *buf, size_t cap, const char *chan, const char *what)
 }
 
 static int
-set_num(eng *g, kv_list *l, const char *key, double v, rq_err *e)
+set_num(kv_list *l, const char *key, double v, rq_err *e)
 {
 	char b[NUM_CHARS];
 
-	ens_fmt_double(&g->tab, b, v);
+	csvio_fmt_double(b, v);
 	return kv_set(l, key, b, e);
 }
 
@@ -188,7 +188,7 @@ stat_meta(eng *g, kv_list *l, rq_err *e)
 
 	for (i = 0; i < o->nq; i++) {
 		char v[NUM_CHARS];
-		ens_fmt_double(&g->tab, v, o->q[i]);
+		csvio_fmt_double(v, o->q[i]);
 		len += (size_t)snprintf(b + len, sizeof b - len, "%s%s",
 		    i ? "," : "", v);
 	}
@@ -197,8 +197,8 @@ stat_meta(eng *g, kv_list *l, rq_err *e)
 	    "statistics at h = (n - 1) p (Hyndman & Fan 1996 definition 7, "
 	    "R type 7, numpy's default)", e);
 	rc |= kv_set(l, "std", "sample standard deviation, ddof = 1", e);
-	rc |= set_num(g, l, "level", o->level, e);
-	rc |= set_num(g, l, "t_quantile", g->plan.t, e);
+	rc |= set_num(l, "level", o->level, e);
+	rc |= set_num(l, "t_quantile", g->plan.t, e);
 	rc |= kv_set(l, "ci_mean", "mean -/+ t std / sqrt(n): Student t "
 	    "confidence interval of the mean, t the (1 + level)/2 quantile "
 	    "with n - 1 degrees of freedom", e);
@@ -465,10 +465,10 @@ out:
 }
 
 static char *
-put_num(eng *g, char *p, double v)
+put_num(char *p, double v)
 {
 	*p++ = ',';
-	return p + ens_fmt_double(&g->tab, p, v);
+	return p + csvio_fmt_double(p, v);
 }
 
 /* Writes the band row(s) of one step; env_k NULL without envelope. */
@@ -481,22 +481,22 @@ write_band_row(eng *g, double t, const double *row, const double *env_k,
 	char *p = g->line;
 
 	if (!o->long_layout)
-		p += ens_fmt_double(&g->tab, p, t);
+		p += csvio_fmt_double(p, t);
 	for (c = 0; c < g->nc; c++) {
 		const double *r = row + c * ns;
 		if (o->long_layout) {
 			p = g->line;
-			p += ens_fmt_double(&g->tab, p, t);
+			p += csvio_fmt_double(p, t);
 			*p++ = ',';
 			p = stpcpy(p, g->qchan[c]);
 		}
 		for (i = 0; i < ns; i++)
-			p = put_num(g, p, r[i]);
+			p = put_num(p, r[i]);
 		if (env_k) {
 			/* r[1] mean, r[2] std */
 			double h = env_k[c] * r[2];
-			p = put_num(g, p, r[2] > 0 ? r[1] - h : r[1]);
-			p = put_num(g, p, r[2] > 0 ? r[1] + h : r[1]);
+			p = put_num(p, r[2] > 0 ? r[1] - h : r[1]);
+			p = put_num(p, r[2] > 0 ? r[1] + h : r[1]);
 		}
 		if (o->long_layout) {
 			*p++ = '\n';
@@ -569,9 +569,9 @@ update_metrics(eng *g, size_t c, const double *x, double t, rq_err *e)
 		if (g->steps >= 2 && fabs(t - (g->t0 + (double)g->steps *
 		    g->dt)) > ISO_DT_RTOL * g->dt) {
 			char a[32], b[32], d[32];
-			ens_fmt_double(&g->tab, a, t);
-			ens_fmt_double(&g->tab, b, g->t0);
-			ens_fmt_double(&g->tab, d, g->dt);
+			csvio_fmt_double(a, t);
+			csvio_fmt_double(b, g->t0);
+			csvio_fmt_double(d, g->dt);
 			return rq_err_set(e, RQ_EDATA, "ISO 2631-1 weighting needs "
 			    "a fixed time step: t = %s is not t0 + %zu dt (t0 = "
 			    "%s, dt = %s)", a, g->steps, b, d);
@@ -711,12 +711,12 @@ finish_bands(eng *g, ens_report *rep, rq_err *e)
 		if (g->qband) {
 			fq = fraction(g->in_q + c * n, n);
 			if (chan_key(key, sizeof key, ch, "inside_q"))
-				rc |= set_num(g, &l, key, fq, e);
+				rc |= set_num(&l, key, fq, e);
 		}
 		if (n >= 2) {
 			fp = fraction(g->in_pi + c * n, n);
 			if (chan_key(key, sizeof key, ch, "inside_pi"))
-				rc |= set_num(g, &l, key, fp, e);
+				rc |= set_num(&l, key, fp, e);
 		}
 		if (o->envelope) {
 			size_t m = 0;
@@ -724,9 +724,9 @@ finish_bands(eng *g, ens_report *rep, rq_err *e)
 				m += g->maxdev[c * n + k] <= envk[c];
 			fe = (double)m / (double)n;
 			if (chan_key(key, sizeof key, ch, "env_k"))
-				rc |= set_num(g, &l, key, envk[c], e);
+				rc |= set_num(&l, key, envk[c], e);
 			if (chan_key(key, sizeof key, ch, "inside_env"))
-				rc |= set_num(g, &l, key, fe, e);
+				rc |= set_num(&l, key, fe, e);
 			rep->env_k[c] = envk[c];
 		}
 		rep->inside_q[c] = fq;
@@ -779,9 +779,9 @@ metric_meta(eng *g, kv_list *l, rq_err *e)
 	rc |= kv_set(l, "rms", "sqrt of the mean of x^2 over the steps", e);
 	if (o->rainflow) {
 		char m[NUM_CHARS], nq[NUM_CHARS], gt[NUM_CHARS];
-		ens_fmt_double(&g->tab, m, o->rf_m);
-		ens_fmt_double(&g->tab, nq, o->rf_neq);
-		ens_fmt_double(&g->tab, gt, o->rf_gate);
+		csvio_fmt_double(m, o->rf_m);
+		csvio_fmt_double(nq, o->rf_neq);
+		csvio_fmt_double(gt, o->rf_gate);
 		rc |= kv_setf(l, e, "rainflow", "ASTM E1049-85 5.4.4 on every "
 		    "channel without ISO weighting; half cycles and the residue "
 		    "count 1/2; hysteresis gate %s; m = %s, neq = %s", gt, m, nq);
@@ -798,7 +798,7 @@ metric_meta(eng *g, kv_list *l, rq_err *e)
 			    ens_iso_name((ens_iso_w)g->iso_of[c]));
 	if (len) {
 		char fs[NUM_CHARS];
-		ens_fmt_double(&g->tab, fs, g->fs);
+		csvio_fmt_double(fs, g->fs);
 		rc |= kv_set(l, "iso2631", b, e);
 		rc |= kv_setf(l, e, "iso2631_filter", "ISO 2631-1 Annex A "
 		    "weighting, bilinear transform with prewarped corners at "
@@ -853,7 +853,7 @@ write_per_run(eng *g, const double *mv, rq_err *e)
 		free(f);
 		for (j = 0; j < g->nmet; j++) {
 			char b[NUM_CHARS];
-			ens_fmt_double(&g->tab, b, mv[j * g->n + k]);
+			csvio_fmt_double(b, mv[j * g->n + k]);
 			fputc(',', fp);
 			fputs(b, fp);
 		}
@@ -955,7 +955,7 @@ write_summary(eng *g, const double *mv, rq_err *e)
 		}
 		for (i = 0; i < nv; i++) {
 			char b[NUM_CHARS];
-			ens_fmt_double(&g->tab, b, v[i]);
+			csvio_fmt_double(b, v[i]);
 			fputc(',', fp);
 			fputs(b, fp);
 		}

@@ -1,8 +1,7 @@
 /*
- * ens_num.h — exact number text in and out for the tables ens-stats reads
- * and writes (12 million fields in and 0.7 million out for a 200-run
- * study, where strtod's and printf's multi-precision paths would dominate
- * the run time).
+ * ens_num.h — exact number text in for the tables ens-stats reads (12
+ * million fields for a 200-run study, where strtod's multi-precision path
+ * would dominate the run time; the text out is csvio_fmt_double's).
  *
  * A field of the plain form [+-]digits[.digits][(e|E)[+-]digits] with at
  * most 19 significant digits is converted exactly (the result is the
@@ -49,14 +48,5 @@ void ens_num_tab_init(ens_num_tab *t);
  * or beyond end. */
 const char *ens_num_parse(const ens_num_tab *t, const char *s,
     const char *end, double *v);
-
-/* Writes v exactly as csvio_fmt_double() does (the shortest of %.15g,
- * %.16g that reads back to v, else %.17g) into buf (>= 32 bytes) and
- * returns the length.  The 17 correctly rounded digits and their 16- and
- * 15-digit roundings come from the same truncated powers of five, the
- * round trip is checked with ens_num_parse; whenever a rounding is not
- * certain, or v is zero, subnormal, non-finite or outside the table, it
- * is csvio_fmt_double() that writes.  About 10x faster. */
-int ens_fmt_double(const ens_num_tab *t, char *buf, double v);
 
 #endif

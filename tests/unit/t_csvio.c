@@ -305,11 +305,39 @@ test_writer(void)
 				printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf, ref);
 			}
 		}
+		/* hand-picked hard cases (ties, powers of ten, 17 digits,
+		 * extreme exponents), both signs */
+		{
+			static const double hard[] = {
+				0.0, 1, 0.1, 0.2, 0.3, 1.0 / 3, 2.0 / 3, 1e22, 1e23,
+				9.999999999999999e22, 123456789012345678.0, 1e15,
+				1e16, 1e17, 9.9999999999999995e15, 99999999999999.99,
+				0.0001, 0.00001, 1.5e-5, 123456.789, 5e-324, DBL_MAX,
+				DBL_MIN, 1e-120, 1e120, 0.5, 2.5, 1e100, 1e-100,
+				4503599627370496.5, 9007199254740993.0,
+				3.14159265358979323846, 100, 1e6, 1e7,
+				12345678901234567890.0, 0.1 + 0.2, 1e21, 1e-7
+			};
+			size_t h;
+			for (h = 0; h < 2 * sizeof hard / sizeof hard[0]; h++) {
+				double d = h % 2 ? -hard[h / 2] : hard[h / 2];
+				csvio_fmt_double(buf, d);
+				ref_fmt(ref, d);
+				ntry++;
+				if (strcmp(buf, ref) == 0)
+					nsame++;
+				else if (same) {
+					same = 0;
+					printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf,
+					    ref);
+				}
+			}
+		}
 		csvio_fmt_double(buf, -0.0);
 		ref_fmt(ref, -0.0);
 		OK(same && strcmp(buf, ref) == 0, "csvio_fmt_double gives the "
 		    "bytes of the shortest round-tripping %%.Pg on %ld of %ld "
-		    "numbers, and on -0", nsame, ntry);
+		    "numbers (hard cases among them), and on -0", nsame, ntry);
 	}
 	OK(okf, "csvio_fmt_float exact on random floats");
 	csvio_fmt_double(buf, 0.1);

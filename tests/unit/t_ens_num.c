@@ -1,8 +1,7 @@
 /*
  * t_ens_num.c — the exact number text of ens-stats against the general
- * routines it stands in for: ens_num_parse must give strtod's double
- * bit for bit (or decline), ens_fmt_double csvio_fmt_double's bytes, on
- * hand-picked hard cases (ties, powers of ten, 17 digits, extreme
+ * routine it stands in for: ens_num_parse must give strtod's double
+ * bit for bit (or decline), on hand-picked hard cases (ties, powers of ten, 17 digits, extreme
  * exponents) and on hundreds of thousands of random values of every
  * magnitude.
  */
@@ -184,68 +183,6 @@ test_parse_random(void)
 	OK(dec < n / 100, "it declines rarely (%zu of %zu)", dec, n);
 }
 
-static int
-fmt_ok(double x)
-{
-	char a[40], b[40];
-	int na = csvio_fmt_double(a, x), nb = ens_fmt_double(&tab, b, x);
-
-	if (na != nb || strcmp(a, b) != 0) {
-		printf("# format mismatch: %.17g: csvio '%s', ens '%s'\n", x, a,
-		    b);
-		return 0;
-	}
-	return 1;
-}
-
-static void
-test_fmt(void)
-{
-	static const double cases[] = {
-		0.0, -0.0, 1, -1, 0.1, 0.2, 0.3, 1.0 / 3, 2.0 / 3, 1e22, 1e23,
-		9.999999999999999e22, 123456789012345678.0, 1e15, 1e16, 1e17,
-		9.9999999999999995e15, 99999999999999.99, 0.0001, 0.00001,
-		1.5e-5, 123456.789, 5e-324, DBL_MAX, DBL_MIN, 1e-120, 1e120,
-		0.5, 2.5, 1e100, 1e-100, 4503599627370496.5, 9007199254740993.0,
-		3.14159265358979323846, 100, 1e6, 1e7, 12345678901234567890.0,
-		0.1 + 0.2, 1e21, 1e-7
-	};
-	size_t i, bad = 0, n = 0;
-
-	for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-		bad += !fmt_ok(cases[i]);
-		bad += !fmt_ok(-cases[i]);
-		n += 2;
-	}
-	OK(bad == 0, "formatter = csvio_fmt_double on %zu hard cases", n);
-	for (i = 0, bad = 0, n = 0; i < NRANDOM; i++) {
-		uint64_t b = rnd();
-		double x;
-		switch (i % 5) {
-		case 0:
-			x = (double)(b >> 11) / 9007199254740992.0 * 1000 - 500;
-			break;
-		case 1:
-			x = ldexp((double)(b >> 11), (int)(rnd() % 400) - 250);
-			break;
-		case 2: /* short decimals: the 15-digit form round-trips */
-			x = (double)(int64_t)(b % 2000001 - 1000000) /
-			    pow(10, (double)(rnd() % 20));
-			break;
-		case 3: /* any bit pattern */
-			memcpy(&x, &b, sizeof x);
-			if (!isfinite(x))
-				continue;
-			break;
-		default: /* integers and halves */
-			x = (double)(int64_t)(b % 100000000000u) * 0.5;
-		}
-		bad += !fmt_ok(x);
-		n++;
-	}
-	OK(bad == 0, "formatter = csvio_fmt_double on %zu random doubles", n);
-}
-
 int
 main(void)
 {
@@ -254,6 +191,5 @@ main(void)
 	test_parse_taken();
 	test_parse_grammar();
 	test_parse_random();
-	test_fmt();
 	return tap_done();
 }
