@@ -1054,6 +1054,7 @@ void
 mbd_dae_keep(mbd_system *s, mbd_dae *d)
 {
 	mbd_dae_free(s->spare);
+	d->out = NULL;          /* the caller's Jacobian array */
 	s->spare = d;
 }
 

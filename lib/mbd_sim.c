@@ -103,6 +103,17 @@ res_fn(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data)
 	    N_VGetArrayPointer(yp), N_VGetArrayPointer(rr));
 }
 
+/* w[k0..k1) = 1 / (rtol |y| + atol) */
+static void
+ewt_range(double *w, const double *y, long k0, long k1, double rtol,
+    double atol)
+{
+	long k;
+
+	for (k = k0; k < k1; k++)
+		w[k] = 1 / (rtol * fabs(y[k]) + atol);
+}
+
 /* Error weights: 1 / (rtol |y| + atol) for positions and auxiliary
  * states, 1 / (rtol |y| + vatol_scale atol) for velocities (a position
  * error of atol in a mode of angular frequency w comes with a velocity
@@ -117,16 +128,6 @@ res_fn(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data)
  * on the positions and velocities over the step (the scaling that
  * Hairer & Wanner's RADAU5 applies to the error of index-2 components;
  * Solving ODEs II, ch. VII). */
-static void
-ewt_range(double *w, const double *y, long k0, long k1, double rtol,
-    double atol)
-{
-	long k;
-
-	for (k = k0; k < k1; k++)
-		w[k] = 1 / (rtol * fabs(y[k]) + atol);
-}
-
 static int
 ewt_fn(N_Vector yy, N_Vector ewt, void *data)
 {
