@@ -30,6 +30,9 @@
 # (LCA bushing loads against a run at tolerances / 100 on the same road,
 # RMS of the difference over RMS of the load, worst of 24), and a perf
 # profile of the Belgian run (where the time goes) when perf is there.
+# The goal is also read over seven posterior roads of the Belgian model
+# (realizations 0-6, their median), since one draw's step count moves
+# by several per cent with changes at the level of round-off.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BIN=$(cd "$top" && cd "${RQ_BIN:-bin}" && pwd)
@@ -124,6 +127,17 @@ echo "belgian, the 1.5 s settle instead of the statics: wall ${r% *} s, cpu ${r#
 r=$(best -V "$V" $(args belgian) -t 0.001)
 echo "belgian, start-up + statics + 1 ms: wall ${r% *} s, cpu ${r#* } s" \
     "($(meta out.csv statics_iterations) Newton iterations)"
+# the goal over the Belgian model's other posterior roads, not one draw:
+# realizations 0-6 (the bench's is 3), enveloping tire, best of 3 each
+rtfs=""
+for k in 0 1 2 3 4 5 6; do
+	"$BIN/grf-sample" -m bb.grf -R 722/742/-1.2/1.2 -I 0.025/0.05 --index $k \
+	    -s 1 -o post.rgrd
+	r=$(best -V "$V" -r post.rgrd --start 726 --distance 13.7)
+	rtfs="$rtfs $(awk -v t=${r% *} -v T=$T 'BEGIN { printf "%.2f", T / t }')"
+done
+echo "belgian posterior roads 0-6, enveloping, RTF (wall):$rtfs;" \
+    "median $(echo $rtfs | tr ' ' '\n' | sort -n | sed -n 4p)"
 
 # --- accuracy ---------------------------------------------------------------
 for road in bench belgian smooth rates:belgian rates:smooth; do
