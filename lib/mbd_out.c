@@ -90,7 +90,7 @@ hash_update(mbd_system *s)
 
 	if (s->hashed > s->nch)
 		s->hashed = 0, s->nhash = 0;    /* cannot happen; rebuild */
-	if (2 * s->nch > s->nhash) {
+	if (!s->chash || 2 * s->nch > s->nhash) {
 		size_t ns = 64, *sl;
 		while (ns < 4 * s->nch)
 			ns *= 2;
