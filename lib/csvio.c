@@ -450,14 +450,14 @@ csvio_double(const csvio_reader *r, size_t i, double *v, unsigned flags,
 static int
 fmt_g(char *buf, int neg, const char *d, int P, int X)
 {
-	char *o = buf, *pt;
+	char *o = buf;
 	int i, last = P - 1;
 
 	if (neg)
 		*o++ = '-';
 	while (last > 0 && d[last] == '0')
 		last--;
-	if (X >= 0 && X < P) {  /* the common case, by block copies */
+	if (X >= 0 && X < P) {  /* fixed: ddd[.ddd] */
 		memcpy(o, d, (size_t)X + 1);
 		o += X + 1;
 		if (last > X) {
@@ -465,28 +465,13 @@ fmt_g(char *buf, int neg, const char *d, int P, int X)
 			memcpy(o + 1, d + X + 1, (size_t)(last - X));
 			o += last - X + 1;
 		}
-		*o = '\0';
-		return (int)(o - buf);
-	}
-	if (X < P && X >= -4) {
-		if (X >= 0) {
-			for (i = 0; i <= X; i++)
-				*o++ = d[i];
-			pt = o;
-			*o++ = '.';
-			for (; i <= last; i++)
-				*o++ = d[i];
-		} else {
+	} else if (X < 0 && X >= -4) {  /* fixed: 0.000ddd */
+		*o++ = '0';
+		*o++ = '.';
+		for (i = 0; i < -X - 1; i++)
 			*o++ = '0';
-			pt = o;
-			*o++ = '.';
-			for (i = 0; i < -X - 1; i++)
-				*o++ = '0';
-			for (i = 0; i <= last; i++)
-				*o++ = d[i];
-		}
-		if (o == pt + 1)
-			o = pt;
+		memcpy(o, d, (size_t)last + 1);
+		o += last + 1;
 	} else {
 		*o++ = d[0];
 		if (last > 0) {

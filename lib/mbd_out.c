@@ -88,8 +88,6 @@ hash_update(mbd_system *s)
 {
 	size_t k;
 
-	if (s->hashed > s->nch)
-		s->hashed = 0, s->nhash = 0;    /* cannot happen; rebuild */
 	if (!s->chash || 2 * s->nch > s->nhash) {
 		size_t ns = 64, *sl;
 		while (ns < 4 * s->nch)

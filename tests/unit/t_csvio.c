@@ -67,6 +67,26 @@ ref_fmt(char *buf, double v)
 	snprintf(buf, 32, "%.17g", v);
 }
 
+/* csvio_fmt_double(d) against ref_fmt(d), counted; the first
+ * difference printed.  1 if the same. */
+static int
+fmt_same(double d, long *ntry, long *nsame)
+{
+	static int told;
+	char buf[64], ref[64];
+
+	csvio_fmt_double(buf, d);
+	ref_fmt(ref, d);
+	++*ntry;
+	if (strcmp(buf, ref) == 0) {
+		++*nsame;
+		return 1;
+	}
+	if (!told++)
+		printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf, ref);
+	return 0;
+}
+
 static void
 test_reading(void)
 {
@@ -190,7 +210,7 @@ test_writer(void)
 	double v[6] = { 0.1, 1.0 / 3.0, -2.0354859828948975e-300, 730.0, -0.0,
 		DBL_MAX };
 	const char *names[3] = { "x", "a,b", "z" };
-	char buf[64], ref[64];
+	char buf[64];
 	FILE *fp = tmpfile();
 	csvio_reader *r;
 	kv_list meta = { 0 };
@@ -295,15 +315,7 @@ test_writer(void)
 				continue;
 			if (bits & 1)
 				d = -d;
-			csvio_fmt_double(buf, d);
-			ref_fmt(ref, d);
-			ntry++;
-			if (strcmp(buf, ref) == 0)
-				nsame++;
-			else if (same) {
-				same = 0;
-				printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf, ref);
-			}
+			same &= fmt_same(d, &ntry, &nsame);
 		}
 		/* hand-picked hard cases (ties, powers of ten, 17 digits,
 		 * extreme exponents), both signs */
@@ -319,25 +331,13 @@ test_writer(void)
 				12345678901234567890.0, 0.1 + 0.2, 1e21, 1e-7
 			};
 			size_t h;
-			for (h = 0; h < 2 * sizeof hard / sizeof hard[0]; h++) {
-				double d = h % 2 ? -hard[h / 2] : hard[h / 2];
-				csvio_fmt_double(buf, d);
-				ref_fmt(ref, d);
-				ntry++;
-				if (strcmp(buf, ref) == 0)
-					nsame++;
-				else if (same) {
-					same = 0;
-					printf("# %.17g: \"%s\" vs \"%s\"\n", d, buf,
-					    ref);
-				}
-			}
+			for (h = 0; h < 2 * sizeof hard / sizeof hard[0]; h++)
+				same &= fmt_same(h % 2 ? -hard[h / 2] : hard[h / 2],
+				    &ntry, &nsame);
 		}
-		csvio_fmt_double(buf, -0.0);
-		ref_fmt(ref, -0.0);
-		OK(same && strcmp(buf, ref) == 0, "csvio_fmt_double gives the "
-		    "bytes of the shortest round-tripping %%.Pg on %ld of %ld "
-		    "numbers (hard cases among them), and on -0", nsame, ntry);
+		OK(same, "csvio_fmt_double gives the bytes of the shortest "
+		    "round-tripping %%.Pg on %ld of %ld numbers (hard cases "
+		    "among them, -0 too)", nsame, ntry);
 	}
 	OK(okf, "csvio_fmt_float exact on random floats");
 	csvio_fmt_double(buf, 0.1);
