@@ -409,26 +409,35 @@ grf_kernel_nn_point(const grf_kernel *k, const double *x, grf_nn_pt *pt)
 			pt->e[n] = 2 * pt->t[r] * pt->g[c] / pt->q;
 }
 
-double
-grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
-    const grf_nn_pt *p2, double *grad)
+/* The pair's asin argument s and sqrt(q1 q2) into *sq. */
+static double
+nn_arg(const grf_kernel *k, const grf_nn_pt *p1, const grf_nn_pt *p2,
+    double *sq)
 {
-	int m = k->dim + 1, i, j, r, c, n;
-	double a = 0, sq, s, ks, dks;
+	int m = k->dim + 1, i, j;
+	double a = 0, s;
 
 	for (i = 0; i < m; i++)
 		for (j = 0; j < m; j++)
 			a += p1->t[i] * k->S[i * m + j] * p2->t[j];
-	sq = sqrt(p1->q * p2->q);
-	s = 2 * a / sq;
+	*sq = sqrt(p1->q * p2->q);
+	s = 2 * a / *sq;
 	if (s > NN_SMAX)
 		s = NN_SMAX;
 	if (s < -NN_SMAX)
 		s = -NN_SMAX;
-	ks = (2 / PI) * asin(s);
-	if (!grad)
-		return k->sigma2 * ks;
-	grad[0] = k->sigma2 * ks;
+	return s;
+}
+
+/* The gradient of the pair's kernel (value v) from its argument s. */
+static void
+nn_grad(const grf_kernel *k, const grf_nn_pt *p1, const grf_nn_pt *p2,
+    double s, double sq, double v, double *grad)
+{
+	int m = k->dim + 1, i, r, c, n;
+	double dks;
+
+	grad[0] = v;
 	dks = k->sigma2 * (2 / PI) / sqrt(1 - s * s);
 	if (k->kind == GRF_NN) {
 		for (i = 0; i < m; i++) {
@@ -436,7 +445,7 @@ grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
 			grad[1 + i] = dks * (2 * da / sq - s * (p1->e[1 + i] +
 			    p2->e[1 + i]));
 		}
-		return k->sigma2 * ks;
+		return;
 	}
 	n = 1;
 	for (r = 0; r < m; r++)
@@ -447,7 +456,27 @@ grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
 				dsv *= k->L[r * m + c]; /* log parameter */
 			grad[n] = dks * dsv;
 		}
-	return k->sigma2 * ks;
+}
+
+double
+grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
+    const grf_nn_pt *p2, double *grad)
+{
+	double sq, s = nn_arg(k, p1, p2, &sq), v;
+
+	v = k->sigma2 * ((2 / PI) * asin(s));
+	if (grad)
+		nn_grad(k, p1, p2, s, sq, v, grad);
+	return v;
+}
+
+void
+grf_kernel_nn_pair_grad(const grf_kernel *k, const grf_nn_pt *p1,
+    const grf_nn_pt *p2, double v, double *grad)
+{
+	double sq, s = nn_arg(k, p1, p2, &sq);
+
+	nn_grad(k, p1, p2, s, sq, v, grad);
 }
 
 static double

@@ -99,6 +99,10 @@ void grf_kernel_nn_point(const grf_kernel *k, const double *x,
     grf_nn_pt *pt);
 double grf_kernel_nn_pair(const grf_kernel *k, const grf_nn_pt *p1,
     const grf_nn_pt *p2, double *grad);
+/* The same gradient from the pair's kernel value v = grf_kernel_nn_pair
+ * (k, p1, p2, NULL), without its asin. */
+void grf_kernel_nn_pair_grad(const grf_kernel *k, const grf_nn_pt *p1,
+    const grf_nn_pt *p2, double v, double *grad);
 
 /* Name of log-parameter j ("log_sigma2", "log_ell_x", "log_nu", ...)
  * into buf (>= 32 bytes). */

@@ -521,9 +521,13 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 			for (i = j; i < n; i++)
 				L->K[i + n * j] = L->cv[pair_class(L, i, j)];
 		else if (L->nnp)
-			for (i = j; i < n; i++)
-				L->K[i + n * j] = grf_kernel_nn_pair(&L->k, L->nnp + i,
+			for (i = j; i < n; i++) {
+				double v = grf_kernel_nn_pair(&L->k, L->nnp + i,
 				    L->nnp + j, NULL);
+				L->K[i + n * j] = v;
+				if (L->vup)
+					L->K[j + n * i] = v;
+			}
 		else
 			for (i = j; i < n; i++) {
 				double v = grf_kernel_eval(&L->k,
@@ -580,7 +584,10 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 			    L->K[i + n * j];
 			if (i == j)
 				w *= 0.5;
-			if (L->nnp)
+			if (L->nnp && L->vup && i != j)
+				grf_kernel_nn_pair_grad(&L->k, L->nnp + i, L->nnp + j,
+				    L->K[j + n * i], g);
+			else if (L->nnp)
 				grf_kernel_nn_pair(&L->k, L->nnp + i, L->nnp + j, g);
 			else if (L->vup && i != j)
 				grf_kernel_grad_from_value(&L->k, d->x + i *
@@ -709,7 +716,7 @@ eval_dense(grf_lik *L, double s2, double *ll, double *grad, unsigned mask,
 	/* the kernel's values kept for the gradient's pairs: not with the
 	 * Fisher derivatives (their L' takes the upper triangle) */
 	L->vup = grad && !L->ncls && !(L->dK && L->keep) &&
-	    grf_kernel_grad_from_value_ok(L->k.kind);
+	    (grf_kernel_grad_from_value_ok(L->k.kind) || L->nnp);
 	for (;;) {
 		lapack_int info;
 		fill_dense(L, s2 + jit);
