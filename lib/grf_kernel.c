@@ -48,6 +48,17 @@
 /* nn: keep the asin argument inside (-1, 1) so its derivative is finite */
 #define NN_SMAX (1.0 - 1e-15)
 
+/* exp(-a) for a >= 0, flushed to 0 where it would be subnormal (a >
+ * -log DBL_MIN = 708.396...): far pairs then skip libm's underflow path
+ * and the arithmetic of subnormals, each many times a normal operation
+ * (1000 random points, matern32: a fifth of an evaluation).  A kernel
+ * value below 2.2e-308 of sigma2 changes no sum it enters. */
+static inline double
+exp_neg(double a)
+{
+	return a > 708.39641853226408 ? 0.0 : exp(-a);
+}
+
 static const char *const kind_names[GRF_NKINDS] = { "se", "ou", "matern12",
 	"matern32", "matern52", "matern", "nn", "nn-full" };
 
@@ -357,12 +368,12 @@ grf_kernel_factor(const grf_kernel *k, int d, double delta, double *dl)
 	double u = delta * k->inv_ell[d], v;
 
 	if (k->kind == GRF_SE) {
-		v = exp(-0.5 * u * u);
+		v = exp_neg(0.5 * u * u);
 		if (dl)
 			*dl = v * u * u;
 	} else {
 		u = fabs(u);
-		v = exp(-u);
+		v = exp_neg(u);
 		if (dl)
 			*dl = v * u;
 	}
@@ -555,7 +566,7 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 			au[d] = fabs(x1[d] - x2[d]) * k->inv_ell[d];
 			sum += au[d];
 		}
-		v = s2 * exp(-sum);
+		v = s2 * exp_neg(sum);
 		if (grad) {
 			grad[0] = v;
 			for (d = 0; d < D; d++)
@@ -570,7 +581,7 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 	}
 	switch (k->kind) {
 	case GRF_SE:
-		v = s2 * exp(-0.5 * r2);
+		v = s2 * exp_neg(0.5 * r2);
 		if (grad) {
 			grad[0] = v;
 			for (d = 0; d < D; d++)
@@ -579,7 +590,7 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 		return v;
 	case GRF_M12:
 		r = sqrt(r2);
-		v = s2 * exp(-r);
+		v = s2 * exp_neg(r);
 		if (grad) {
 			grad[0] = v;
 			for (d = 0; d < D; d++)
@@ -589,7 +600,7 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 	case GRF_M32: {
 		double e;
 		r = sqrt(r2);
-		e = exp(-SQRT3 * r);
+		e = exp_neg(SQRT3 * r);
 		v = s2 * (1 + SQRT3 * r) * e;
 		if (grad) {
 			grad[0] = v;
@@ -601,7 +612,7 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 	case GRF_M52: {
 		double e;
 		r = sqrt(r2);
-		e = exp(-SQRT5 * r);
+		e = exp_neg(SQRT5 * r);
 		v = s2 * (1 + SQRT5 * r + 5 * r2 / 3) * e;
 		if (grad) {
 			grad[0] = v;

@@ -508,6 +508,13 @@ small_spd_solve(double *A, double *rhs, int q)
 }
 
 /* ======================= dense ======================= */
+/* Where fill_cols keeps the kernel's value of the pair i > j (L->vup):
+ * column j's pairs in the strict upper triangle's column n-1-j, rows 0
+ * .. n-2-j, so that the fill and the gradient sums, which both run down
+ * the lower triangle's columns, write and read them contiguously (the
+ * mirror K[j + n i] had cost a cache line per pair). */
+#define VUP(L, n, i, j) ((L)->K[((i) - (j) - 1) + (n) * ((n) - 1 - (j))])
+
 /* Column j0 .. j1-1 of the lower triangle of K (diag added). */
 static void
 fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
@@ -525,25 +532,36 @@ fill_cols(grf_lik *L, double diag, size_t j0, size_t j1)
 				double v = grf_kernel_nn_pair(&L->k, L->nnp + i,
 				    L->nnp + j, NULL);
 				L->K[i + n * j] = v;
-				if (L->vup)
-					L->K[j + n * i] = v;
+				if (L->vup && i != j)
+					VUP(L, n, i, j) = v;
 			}
 		else
 			for (i = j; i < n; i++) {
 				double v = grf_kernel_eval(&L->k,
 				    d->x + i * (size_t)d->dim, xj, NULL);
 				L->K[i + n * j] = v;
-				if (L->vup)
-					L->K[j + n * i] = v;
+				if (L->vup && i != j)
+					VUP(L, n, i, j) = v;
 			}
 		L->K[j + n * j] += diag;
 	}
 }
 
+/* No loop vectorisation in grad_cols under GCC (lib/ is built with
+ * -ftree-vectorize): its pair sums loaded two gradient entries at once,
+ * just stored one by one by the kernel's call, which stalls store
+ * forwarding (400 scattered points, matern32, 6 starts: 1.18 -> 1.04 s
+ * with exp_neg, the same bits) */
+#if defined(__GNUC__) && !defined(__clang__)
+#define NO_VECTORIZE __attribute__((optimize("no-tree-vectorize")))
+#else
+#define NO_VECTORIZE
+#endif
+
 /* Gradient pair sums over columns j0 .. j1-1 into g[0..np-1]: tr(W dK)
  * / 2 with W = alpha alpha' - K^-1 (K holds K^-1), keeping dK when the
  * Fisher information is wanted. */
-static void
+static void NO_VECTORIZE
 grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 {
 	const grf_data *d = L->d;
@@ -586,12 +604,12 @@ grad_cols(grf_lik *L, size_t j0, size_t j1, double *gsum, double *wsum)
 				w *= 0.5;
 			if (L->nnp && L->vup && i != j)
 				grf_kernel_nn_pair_grad(&L->k, L->nnp + i, L->nnp + j,
-				    L->K[j + n * i], g);
+				    VUP(L, n, i, j), g);
 			else if (L->nnp)
 				grf_kernel_nn_pair(&L->k, L->nnp + i, L->nnp + j, g);
 			else if (L->vup && i != j)
 				grf_kernel_grad_from_value(&L->k, d->x + i *
-				    (size_t)d->dim, xj, L->K[j + n * i], g);
+				    (size_t)d->dim, xj, VUP(L, n, i, j), g);
 			else
 				grf_kernel_eval(&L->k, d->x + i * (size_t)d->dim, xj,
 				    g);

@@ -6,6 +6,7 @@
  * evaluation); and every log-parameter gradient of every kernel against
  * central finite differences (relative error < 1e-6).
  */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -221,6 +222,41 @@ test_grad_from_value(void)
 	}
 }
 
+/* Far pairs: a stationary kernel's exponential flushed to 0 where it
+ * would be subnormal (below DBL_MIN), exact (libm's exp) just above. */
+static void
+test_far_pairs(void)
+{
+	static const grf_kind kinds[] = { GRF_SE, GRF_OU, GRF_M12, GRF_M32,
+		GRF_M52 };
+	/* the exponent's argument a at x2 - x1 = (dx, 0), ell = 1 */
+	int i;
+
+	for (i = 0; i < 5; i++) {
+		grf_kernel k;
+		double p[GRF_MAX_KPAR] = { 0 }, x1[2] = { 0, 0 }, x2[2] = { 0, 0 };
+		double c = kinds[i] == GRF_SE ? 0 : kinds[i] == GRF_M32 ?
+		    sqrt(3.0) : kinds[i] == GRF_M52 ? sqrt(5.0) : 1, a, v, want;
+		grf_kernel_init(&k, kinds[i], 2);
+		grf_kernel_set(&k, p);
+		/* just below -log DBL_MIN: a normal value, libm's */
+		a = 708.0;
+		x2[0] = kinds[i] == GRF_SE ? sqrt(2 * a) : a / c;
+		v = grf_kernel_eval(&k, x1, x2, NULL);
+		a = kinds[i] == GRF_SE ? 0.5 * x2[0] * x2[0] : kinds[i] == GRF_OU ||
+		    kinds[i] == GRF_M12 ? x2[0] : c * x2[0];
+		want = exp(-a) * (kinds[i] == GRF_M32 ? 1 + a : kinds[i] ==
+		    GRF_M52 ? 1 + a + a * a / 3 : 1);
+		OK(fabs(v - want) <= 1e-13 * want && v >= DBL_MIN, "%s: exp(-%.1f) "
+		    "as libm's, to 1e-13 (%g)",
+		    grf_kind_name(kinds[i]), a, v);
+		x2[0] *= kinds[i] == GRF_SE ? sqrt(720.0 / 708.0) : 720.0 / 708.0;
+		v = grf_kernel_eval(&k, x1, x2, NULL);
+		OK(v == 0, "%s: a subnormal exponential (a = 720) is 0 (%g)",
+		    grf_kind_name(kinds[i]), v);
+	}
+}
+
 int
 main(void)
 {
@@ -228,5 +264,6 @@ main(void)
 	test_closed_forms();
 	test_gradients();
 	test_grad_from_value();
+	test_far_pairs();
 	return tap_done();
 }
