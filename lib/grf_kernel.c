@@ -187,6 +187,12 @@ grf_kernel_set(grf_kernel *k, const double *p)
 		k->log_matern_c = (1 - k->nu) * log(2.0) - lgamma(k->nu);
 		k->matern_c = exp(k->log_matern_c);
 		k->sqrt2nu = sqrt(2 * k->nu);
+		for (d = 0; d < 2; d++) {
+			/* the nu derivative's two shapes (see matern_shape) */
+			double nu = k->nu + (d ? -1 : 1) * (MATERN_DNU_H * k->nu);
+			k->dnu_c[d] = (1 - nu) * log(2.0) - lgamma(nu);
+			k->dnu_s[d] = sqrt(2 * nu);
+		}
 	}
 }
 
@@ -348,18 +354,20 @@ grf_besselk(double nu, double x, double *knm1)
 }
 
 /* ---------------------------------------------------------------- */
-/* Matern shape 2^(1-nu)/Gamma(nu) z^nu K_nu(z) at z = sqrt(2 nu) r. */
+/* Matern shape 2^(1-nu)/Gamma(nu) z^nu K_nu(z) at z = sqrt(2 nu) r,
+ * given c = log(2^(1-nu)/Gamma(nu)) and s2nu = sqrt(2 nu) (computed once
+ * for the parameters, grf_kernel_set). */
 static double
-matern_shape(double nu, double r)
+matern_shape(double nu, double r, double c, double s2nu)
 {
-	double z = sqrt(2 * nu) * r, kv;
+	double z = s2nu * r, kv;
 
 	if (r == 0)
 		return 1;
 	if (z > MATERN_ZMAX)
 		return 0;
 	kv = grf_besselk(nu, z, NULL);
-	return exp((1 - nu) * log(2.0) - lgamma(nu) + nu * log(z)) * kv;
+	return exp(c + nu * log(z)) * kv;
 }
 
 double
@@ -657,7 +665,8 @@ grf_kernel_eval(const grf_kernel *k, const double *x1, const double *x2,
 				grad[1 + D] = 0;
 				return v;
 			}
-			d1 = (matern_shape(nu + h, r) - matern_shape(nu - h, r)) /
+			d1 = (matern_shape(nu + h, r, k->dnu_c[0], k->dnu_s[0]) -
+			    matern_shape(nu - h, r, k->dnu_c[1], k->dnu_s[1])) /
 			    (2 * h);
 			grad[1 + D] = nu * s2 * d1;
 		}

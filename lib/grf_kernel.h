@@ -58,6 +58,9 @@ typedef struct grf_kernel {
 	double inv_ell[GRF_MAX_DIM];
 	double nu, matern_c, sqrt2nu; /* matern: 2^(1-nu)/Gamma(nu) */
 	double log_matern_c;
+	/* matern at nu (1 +- MATERN_DNU_H), for the nu derivative: the
+	 * log of 2^(1-nu)/Gamma(nu) and sqrt(2 nu) */
+	double dnu_c[2], dnu_s[2];
 	double S[(GRF_MAX_DIM + 1) * (GRF_MAX_DIM + 1)]; /* nn: Sigma */
 	double L[(GRF_MAX_DIM + 1) * (GRF_MAX_DIM + 1)]; /* nn-full: L */
 } grf_kernel;
