@@ -50,9 +50,9 @@
 
 /* exp(-a) for a >= 0, flushed to 0 where it would be subnormal (a >
  * -log DBL_MIN = 708.396...): far pairs then skip libm's underflow path
- * and the arithmetic of subnormals, each many times a normal operation
- * (1000 random points, matern32: a fifth of an evaluation).  A kernel
- * value below 2.2e-308 of sigma2 changes no sum it enters. */
+ * (400 scattered points, matern32: 3 % of the fit in its xflow) and the
+ * arithmetic of subnormals.  A kernel value below 2.2e-308 of sigma2
+ * changes no sum it enters. */
 static inline double
 exp_neg(double a)
 {
