@@ -183,7 +183,9 @@ struct ranked {
 
 /* -k all: a chain of kernels fitted one after another, a nested kernel
  * from the special cases fitted before it in the chain (matern from
- * matern12/32/52, nn-full from nn); rk is indexed by kind. */
+ * matern12/32/52), or, for nn-full, from nn's fit in the other chain,
+ * waited for when its random starts are done (lib/grf_fit.c's
+ * LATE_NEST); rk is indexed by kind, done[] under lock. */
 struct chain {
 	const grf_data *d;
 	grf_fit_opts o;
@@ -191,6 +193,28 @@ struct chain {
 	const grf_kind *kinds;
 	int nkinds;
 };
+
+static struct {
+	pthread_mutex_t lock;
+	pthread_cond_t cond;
+	int done[GRF_NKINDS];
+	struct ranked *rk;
+} fits = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, { 0 }, NULL };
+
+/* grf_fit_opts.nest_get: kind's fit once made (NULL if it failed) */
+static const grf_fit *
+fit_of(void *ctx, grf_kind kind)
+{
+	const grf_fit *f;
+
+	(void)ctx;
+	pthread_mutex_lock(&fits.lock);
+	while (!fits.done[kind])
+		pthread_cond_wait(&fits.cond, &fits.lock);
+	f = fits.rk[kind].ok ? &fits.rk[kind].fit : NULL;
+	pthread_mutex_unlock(&fits.lock);
+	return f;
+}
 
 static void *
 fit_chain(void *arg)
@@ -210,11 +234,17 @@ fit_chain(void *arg)
 			    q->kind <= GRF_M52)))
 				o.nest[o.nnest++] = &q->fit;
 		}
+		if (o.kind == GRF_NN_FULL)
+			o.nest_get = fit_of;
 		r->kind = o.kind;
 		r->ok = memory_refusal(c->d, o.kind, &o, &e) == 0 &&
 		    grf_fit_run(c->d, &o, &r->fit, &e) == RQ_OK;
 		if (!r->ok)
 			snprintf(r->err, sizeof r->err, "%.255s", e.msg);
+		pthread_mutex_lock(&fits.lock);
+		fits.done[o.kind] = 1;
+		pthread_cond_broadcast(&fits.cond);
+		pthread_mutex_unlock(&fits.lock);
 	}
 	return NULL;
 }
@@ -401,18 +431,20 @@ main(int argc, char **argv)
 	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
 		die_err(&e);
 	if (all) {
-		/* two chains, each kernel after the special cases it nests:
-		 * with two threads or more, and memory for both chains' largest
-		 * fits (matern's and nn-full's parameters), they run side by
-		 * side on half the threads each (a fit's result does not depend
-		 * on its thread count: the same bytes) */
+		/* two chains, each kernel after the special cases it nests
+		 * (nn-full's random starts before it needs nn, see struct
+		 * chain): with two threads or more, and memory for both chains'
+		 * largest fits (matern's and nn-full's parameters), they run
+		 * side by side on half the threads each (a fit's result does
+		 * not depend on its thread count: the same bytes) */
 		static const grf_kind ka[] = { GRF_SE, GRF_OU, GRF_M12, GRF_M32,
-			GRF_M52, GRF_MATERN }, kb[] = { GRF_NN, GRF_NN_FULL };
-		struct chain ca = { &d, o, rk, ka, 6 }, cb = { &d, o, rk, kb, 2 };
+			GRF_M52, GRF_MATERN, GRF_NN }, kb[] = { GRF_NN_FULL };
+		struct chain ca = { &d, o, rk, ka, 7 }, cb = { &d, o, rk, kb, 1 };
 		pthread_t tb;
 		/* the ranking needs the optima only: the profile intervals are
 		 * computed for the selected kernel alone, below */
 		ca.o.profile = cb.o.profile = 0;
+		fits.rk = rk;
 		cb.o.threads = o.threads / 2;
 		ca.o.threads = o.threads - cb.o.threads;
 		if (o.threads >= 2 && memory_need(&d, GRF_MATERN, &ca.o) +

@@ -80,6 +80,12 @@
 /* A parameter is unidentified when its profile stays within UNID_DLL
  * of the maximum up to its bound: the likelihood is flat there. */
 #define UNID_DLL 1e-3
+/* nn-full's start from nn's optimum (start 0) runs after its random
+ * starts, never stopped in their basins: they need nothing from nn, so
+ * `-k all` runs them beside the other kernels while nn is fitted (its
+ * random starts seldom end in a basin found before: on the Belgian
+ * block's measurements none of them did). */
+#define LATE_NEST(kind) ((kind) == GRF_NN_FULL)
 
 /* Kernels fitted by dense Fisher scoring (see workspaces): matern with
  * nu free throughout (its K_nu and nu derivative cost more than the
@@ -1040,7 +1046,15 @@ nested_start(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
 		return RQ_OK;
 	for (k = 0; k < ns; k++)
 		src[k] = NULL;
-	for (k = 0; k < o->nnest; k++) {
+	if (o->nest_get)
+		for (k = 0; k < ns; k++) {
+			src[k] = o->nest_get(o->nest_ctx, sub[k]);
+			if (src[k] && (src[k]->kind != sub[k] ||
+			    src[k]->est_nugget != o->est_nugget ||
+			    src[k]->mean != o->mean))
+				src[k] = NULL;
+		}
+	for (k = 0; k < (o->nest_get ? 0 : o->nnest); k++) {
 		int i;
 		for (i = 0; i < ns; i++)
 			if (o->nest[k] && o->nest[k]->kind == sub[i] &&
@@ -1260,7 +1274,9 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	w.x0 = x0;
 	w.rlo = rlo;
 	w.rhi = rhi;
-	if ((rc = nested_start(d, o, r, &w, e)) != RQ_OK)
+	if (LATE_NEST(o->kind))
+		w.nwarm = 1;   /* provisional: start 0 runs last */
+	else if ((rc = nested_start(d, o, r, &w, e)) != RQ_OK)
 		goto out;
 	nstart += w.nwarm;
 	w.sx = malloc((size_t)nstart * GRF_MAX_PAR * sizeof *w.sx);
@@ -1287,13 +1303,30 @@ grf_fit_run(const grf_data *d, const grf_fit_opts *o, grf_fit *r, rq_err *e)
 	 * profile ends, on any thread, do not (with it there, in every
 	 * workspace, the ill-posed cases took more evaluations, not fewer) */
 	oc[0].lazy = oc[0].lazy_ok;
-	for (s = 0; s < nstart; s++) {
+	for (s = LATE_NEST(o->kind) ? 1 : 0; s < nstart; s++) {
 		run_start(&w, s, 0);
 		if (w.src[s] == RQ_OK && w.sres[s].status != GRF_OPT_STOPPED) {
 			memcpy(w.bx + (size_t)oc[0].nb * GRF_MAX_PAR, w.sx +
 			    (size_t)s * GRF_MAX_PAR, GRF_MAX_PAR * sizeof *w.bx);
 			w.bfc[oc[0].nb++] = w.sres[s].f;
 		}
+	}
+	if (LATE_NEST(o->kind)) {
+		/* start 0 from the special case's optimum, last and not
+		 * stopped in a basin (it keeps the kernel above nn) */
+		int nb = oc[0].nb;
+		if ((rc = nested_start(d, o, r, &w, e)) != RQ_OK)
+			goto out;
+		oc[0].nb = 0;
+		if (w.nwarm)
+			run_start(&w, 0, 0);
+		else {
+			w.src[0] = RQ_ECOMPUTE;
+			snprintf(w.serr[0], sizeof w.serr[0], "no fit of the "
+			    "special case to start from");
+		}
+		oc[0].nb = nb;
+		w.nwarm = 1;
 	}
 	oc[0].nb = 0;
 	oc[0].lazy = 0;

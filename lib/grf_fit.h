@@ -40,6 +40,12 @@ typedef struct grf_fit_opts {
 	 * treatment must match), the missing ones are fitted first. */
 	const struct grf_fit *nest[3];
 	int nnest;
+	/* nn-full, whose start from nn's optimum runs after its random
+	 * starts (see LATE_NEST in grf_fit.c): when set, called then for
+	 * the fit of nn (NULL: none), which may be made meanwhile by
+	 * another thread; nest[] is not looked at */
+	const struct grf_fit *(*nest_get)(void *nest_ctx, grf_kind kind);
+	void *nest_ctx;
 	/* progress messages (-v), when set */
 	void (*progress)(void *ctx, const char *msg);
 	void *ctx;
