@@ -1037,30 +1037,29 @@ nested_start(const grf_data *d, const grf_fit_opts *o, grf_fit *r,
     struct work *w, rq_err *e)
 {
 	grf_kind sub[3];
-	const grf_fit *src[3], *bestf = NULL;
+	const grf_fit *src[3], *cand[3], *bestf = NULL;
 	grf_fit *own = NULL;
-	int ns = special_cases(o->kind, sub), k, rc = RQ_OK;
+	int ns = special_cases(o->kind, sub), k, nc = 0, rc = RQ_OK;
 
 	w->nwarm = 0;
 	if (!ns)
 		return RQ_OK;
 	for (k = 0; k < ns; k++)
 		src[k] = NULL;
+	/* the fits given: asked for (nest_get) or listed (nest) */
 	if (o->nest_get)
-		for (k = 0; k < ns; k++) {
-			src[k] = o->nest_get(o->nest_ctx, sub[k]);
-			if (src[k] && (src[k]->kind != sub[k] ||
-			    src[k]->est_nugget != o->est_nugget ||
-			    src[k]->mean != o->mean))
-				src[k] = NULL;
-		}
-	for (k = 0; k < (o->nest_get ? 0 : o->nnest); k++) {
+		for (k = 0; k < ns; k++)
+			cand[nc++] = o->nest_get(o->nest_ctx, sub[k]);
+	else
+		for (k = 0; k < o->nnest && k < 3; k++)
+			cand[nc++] = o->nest[k];
+	for (k = 0; k < nc; k++) {
 		int i;
 		for (i = 0; i < ns; i++)
-			if (o->nest[k] && o->nest[k]->kind == sub[i] &&
-			    o->nest[k]->est_nugget == o->est_nugget &&
-			    o->nest[k]->mean == o->mean)
-				src[i] = o->nest[k];
+			if (cand[k] && cand[k]->kind == sub[i] &&
+			    cand[k]->est_nugget == o->est_nugget &&
+			    cand[k]->mean == o->mean)
+				src[i] = cand[k];
 	}
 	for (k = 0; k < ns; k++) {
 		if (!src[k]) {
