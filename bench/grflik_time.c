@@ -100,10 +100,15 @@ main(int argc, char **argv)
 	grf_lik *L;
 	rq_err e;
 
+	if (argc > 4 && strcmp(argv[4], "ratio") == 0) {
+		/* OpenBLAS started serial, as the programs run it: its idle
+		 * threads, set to 1 only after loading, spin in sched_yield
+		 * and had tripled the n = 600 evaluation */
+		cli_blas_serial(argv);
+		return ratio(n, reps);
+	}
 	if (argc > 3)
 		openblas_set_num_threads(atoi(argv[3]));
-	if (argc > 4 && strcmp(argv[4], "ratio") == 0)
-		return ratio(n, reps);
 	for (i = 0; i < n; i++) {
 		d.x[2 * i] = 20 * rng_uniform_at(1, 0, 2 * i);
 		d.x[2 * i + 1] = 4 * rng_uniform_at(1, 0, 2 * i + 1);

@@ -13,12 +13,8 @@
  */
 #include "ens_num.h"
 
-#include <math.h>
 #include <stddef.h>
-#include <stdlib.h>
 #include <string.h>
-
-#include "csvio.h"
 
 typedef unsigned __int128 u128;
 

@@ -1,9 +1,9 @@
 /*
  * t_ens_num.c — the exact number text of ens-stats against the general
- * routine it stands in for: ens_num_parse must give strtod's double
- * bit for bit (or decline), on hand-picked hard cases (ties, powers of ten, 17 digits, extreme
- * exponents) and on hundreds of thousands of random values of every
- * magnitude.
+ * routine it stands in for: ens_num_parse must give strtod's double bit
+ * for bit (or decline), on hand-picked hard cases (ties, powers of ten,
+ * 17 digits, extreme exponents) and on hundreds of thousands of random
+ * values of every magnitude.
  */
 #include <float.h>
 #include <math.h>

@@ -232,7 +232,7 @@ test_far_pairs(void)
 	/* the exponent's argument a at x2 - x1 = (dx, 0), ell = 1 */
 	int i;
 
-	for (i = 0; i < 5; i++) {
+	for (i = 0; i < (int)(sizeof kinds / sizeof kinds[0]); i++) {
 		grf_kernel k;
 		double p[GRF_MAX_KPAR] = { 0 }, x1[2] = { 0, 0 }, x2[2] = { 0, 0 };
 		double c = kinds[i] == GRF_SE ? 0 : kinds[i] == GRF_M32 ?
