@@ -181,25 +181,25 @@ struct ranked {
 	char err[256];
 };
 
-/* -k all: a chain of kernels fitted one after another, a nested kernel
- * from the special cases fitted before it in the chain (matern from
- * matern12/32/52), or, for nn-full, from nn's fit in the other chain,
- * waited for when its random starts are done (lib/grf_fit.c's
- * LATE_NEST); rk is indexed by kind, done[] under lock. */
-struct chain {
-	const grf_data *d;
-	grf_fit_opts o;
-	struct ranked *rk;
-	const grf_kind *kinds;
-	int nkinds;
-};
+/* -k all: two workers take the kernels in the order below, each as it
+ * comes free; a nested kernel starts from its special cases' fits
+ * (matern from matern12/32/52, nn-full from nn), waited for when it
+ * needs them: matern at once, nn-full only after its random starts
+ * (lib/grf_fit.c's LATE_NEST), so its random starts run beside nn.
+ * Every kernel comes after those it nests, so one worker alone never
+ * waits.  rk is indexed by kind; done[] and next under lock. */
+static const grf_kind all_order[GRF_NKINDS] = { GRF_NN, GRF_NN_FULL,
+	GRF_SE, GRF_OU, GRF_M12, GRF_M32, GRF_M52, GRF_MATERN };
 
 static struct {
 	pthread_mutex_t lock;
 	pthread_cond_t cond;
 	int done[GRF_NKINDS];
+	int next;                     /* the next of all_order to take */
 	struct ranked *rk;
-} fits = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, { 0 }, NULL };
+	const grf_data *d;
+} fits = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, { 0 }, 0,
+	NULL, NULL };
 
 /* grf_fit_opts.nest_get: kind's fit once made (NULL if it failed) */
 static const grf_fit *
@@ -216,29 +216,29 @@ fit_of(void *ctx, grf_kind kind)
 	return f;
 }
 
+/* A worker of -k all: fits kernels of all_order until none is left,
+ * with the options *arg (its share of the threads). */
 static void *
-fit_chain(void *arg)
+fit_worker(void *arg)
 {
-	struct chain *c = arg;
-	int i, j;
+	const grf_fit_opts *wo = arg;
 
-	for (i = 0; i < c->nkinds; i++) {
-		grf_fit_opts o = c->o;
-		struct ranked *r = &c->rk[c->kinds[i]];
+	for (;;) {
+		grf_fit_opts o = *wo;
+		struct ranked *r;
 		rq_err e;
-		o.kind = c->kinds[i];
-		for (j = 0, o.nnest = 0; j < i && o.nnest < 3; j++) {
-			const struct ranked *q = &c->rk[c->kinds[j]];
-			if (q->ok && ((o.kind == GRF_NN_FULL && q->kind == GRF_NN) ||
-			    (o.kind == GRF_MATERN && q->kind >= GRF_M12 &&
-			    q->kind <= GRF_M52)))
-				o.nest[o.nnest++] = &q->fit;
-		}
-		if (o.kind == GRF_NN_FULL)
-			o.nest_get = fit_of;
+		pthread_mutex_lock(&fits.lock);
+		o.kind = fits.next < GRF_NKINDS ? all_order[fits.next++] :
+		    GRF_NKINDS;
+		pthread_mutex_unlock(&fits.lock);
+		if (o.kind == GRF_NKINDS)
+			return NULL;
+		r = &fits.rk[o.kind];
+		o.nnest = 0;
+		o.nest_get = fit_of;
 		r->kind = o.kind;
-		r->ok = memory_refusal(c->d, o.kind, &o, &e) == 0 &&
-		    grf_fit_run(c->d, &o, &r->fit, &e) == RQ_OK;
+		r->ok = memory_refusal(fits.d, o.kind, &o, &e) == 0 &&
+		    grf_fit_run(fits.d, &o, &r->fit, &e) == RQ_OK;
 		if (!r->ok)
 			snprintf(r->err, sizeof r->err, "%.255s", e.msg);
 		pthread_mutex_lock(&fits.lock);
@@ -246,7 +246,6 @@ fit_chain(void *arg)
 		pthread_cond_broadcast(&fits.cond);
 		pthread_mutex_unlock(&fits.lock);
 	}
-	return NULL;
 }
 
 static double
@@ -431,32 +430,29 @@ main(int argc, char **argv)
 	if (!all && memory_refusal(&d, o.kind, &o, &e) != 0)
 		die_err(&e);
 	if (all) {
-		/* two chains, each kernel after the special cases it nests
-		 * (nn-full's random starts before it needs nn, see struct
-		 * chain): with two threads or more, and memory for both chains'
-		 * largest fits (matern's and nn-full's parameters), they run
-		 * side by side on half the threads each (a fit's result does
-		 * not depend on its thread count: the same bytes) */
-		static const grf_kind ka[] = { GRF_SE, GRF_OU, GRF_M12, GRF_M32,
-			GRF_M52, GRF_MATERN, GRF_NN }, kb[] = { GRF_NN_FULL };
-		struct chain ca = { &d, o, rk, ka, 7 }, cb = { &d, o, rk, kb, 1 };
+		/* two workers (fit_worker) with two threads or more and memory
+		 * for the two largest fits side by side (matern's and
+		 * nn-full's parameters), on half the threads each; else one
+		 * with them all (a fit's result does not depend on its thread
+		 * count or on which worker made it: the same bytes) */
+		grf_fit_opts wa = o, wb = o;
 		pthread_t tb;
 		/* the ranking needs the optima only: the profile intervals are
 		 * computed for the selected kernel alone, below */
-		ca.o.profile = cb.o.profile = 0;
+		wa.profile = wb.profile = 0;
 		fits.rk = rk;
-		cb.o.threads = o.threads / 2;
-		ca.o.threads = o.threads - cb.o.threads;
-		if (o.threads >= 2 && memory_need(&d, GRF_MATERN, &ca.o) +
-		    memory_need(&d, GRF_NN_FULL, &cb.o) <= memory_have()) {
-			if (pthread_create(&tb, NULL, fit_chain, &cb) != 0)
+		fits.d = &d;
+		wb.threads = o.threads / 2;
+		wa.threads = o.threads - wb.threads;
+		if (o.threads >= 2 && memory_need(&d, GRF_MATERN, &wa) +
+		    memory_need(&d, GRF_NN_FULL, &wb) <= memory_have()) {
+			if (pthread_create(&tb, NULL, fit_worker, &wb) != 0)
 				die("cannot start a thread");
-			fit_chain(&ca);
+			fit_worker(&wa);
 			pthread_join(tb, NULL);
 		} else {
-			ca.o.threads = cb.o.threads = o.threads;
-			fit_chain(&ca);
-			fit_chain(&cb);
+			wa.threads = o.threads;
+			fit_worker(&wa);
 		}
 		for (nk = 0; nk < GRF_NKINDS; nk++)
 			if (rk[nk].ok && (best < 0 || criterion(&rk[nk].fit, sel) <
